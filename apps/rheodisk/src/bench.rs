@@ -1,0 +1,120 @@
+//! `rheodisk bench`: the cost of the real pipeline on a sheared packing.
+
+use anyhow::Result;
+use rheodisk::{HarmonicAttractive, OverlapDamping, Packing, Scheme, Simulation};
+use std::time::Instant;
+
+/// Options of `rheodisk bench`.
+#[derive(clap::Args, Debug)]
+pub struct BenchArgs {
+    /// Number of disks.
+    #[arg(long, default_value_t = 10_000)]
+    n: usize,
+    /// Packing fraction.
+    #[arg(long, default_value_t = 0.82)]
+    phi: f64,
+    /// Attraction parameter.
+    #[arg(long, default_value_t = 2e-4)]
+    u: f64,
+    /// Shear rate.
+    #[arg(long, default_value_t = 1e-4)]
+    gammadot: f64,
+    /// Timestep.
+    #[arg(long, default_value_t = 0.1)]
+    dt: f64,
+    /// Timed steps.
+    #[arg(long, default_value_t = 2000)]
+    steps: u64,
+    /// Untimed shearing steps before the timing.
+    #[arg(long, default_value_t = 1000)]
+    warmup: u64,
+    /// Worker threads (0: all cores).
+    #[arg(long, default_value_t = 1)]
+    threads: usize,
+    /// Damping scheme: implicit (default) or verlet.
+    #[arg(long, default_value = "implicit")]
+    scheme: String,
+    /// Seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+}
+
+pub fn run(a: &BenchArgs) -> Result<()> {
+    let scheme = match a.scheme.as_str() {
+        "implicit" => Scheme::ImplicitDamping,
+        "verlet" => Scheme::VelocityVerlet,
+        other => anyhow::bail!("--scheme {other}: allowed are implicit, verlet"),
+    };
+    let mut sim = Simulation::builder()
+        .packing(Packing::bidisperse(a.n, 1.4).phi(a.phi).seed(a.seed))
+        .potential(HarmonicAttractive::new(a.u)?)
+        .damping(OverlapDamping { b: 2.0 })
+        .shear_rate(a.gammadot)
+        .dt(a.dt)
+        .scheme(scheme)
+        .relax(Some(rheodisk::FireParams {
+            force_tolerance: 1e-4,
+            max_steps: 2000,
+            dt: 0.05,
+        }))
+        .sample_every_steps(u64::MAX)
+        .build()?;
+    sim.advance(a.warmup, &mut |_| {})?;
+    let before = sim.dynamics().info();
+    let clock = Instant::now();
+    sim.advance(a.steps, &mut |_| {})?;
+    let secs = clock.elapsed().as_secs_f64();
+    let after = sim.dynamics().info();
+    let ns = secs * 1e9 / (a.n as f64 * a.steps as f64);
+    let rebuilds = (after.rebuilds - before.rebuilds) as f64 * 1000.0 / a.steps as f64;
+    let iters = (after.solver_iterations - before.solver_iterations) as f64 / a.steps as f64;
+    println!(
+        "rheodisk bench: N={} phi={} u={} gammadot={} dt={} scheme={} threads={} steps={}: {:.1} ns/atom-step, {:.0} steps/s, {:.2} rebuilds/1000 steps, {:.1} solver iterations/step, peak RSS {} ({:.0} B/particle), {}",
+        a.n,
+        a.phi,
+        a.u,
+        a.gammadot,
+        a.dt,
+        a.scheme,
+        a.threads,
+        a.steps,
+        ns,
+        a.steps as f64 / secs,
+        rebuilds,
+        iters,
+        peak_rss()
+            .map(|b| format!("{:.1} MiB", b as f64 / 1048576.0))
+            .unwrap_or_else(|| "n/a".into()),
+        peak_rss()
+            .map(|b| b as f64 / a.n as f64)
+            .unwrap_or(f64::NAN),
+        machine()
+    );
+    Ok(())
+}
+
+/// Peak resident set size in bytes (Linux `VmHWM`).
+fn peak_rss() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+fn machine() -> String {
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|c| {
+            c.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|s| s.trim().to_owned())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    format!(
+        "{cpu}, {} cores",
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    )
+}

@@ -1,0 +1,166 @@
+//! `rheodisk`: shear attractive soft disks, measure and fit their rheology.
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use rheodisk::RunConfig;
+use rheodisk::run::{self, Progress, RunOutcome};
+use std::path::{Path, PathBuf};
+
+mod bench;
+
+#[derive(Parser)]
+#[command(
+    name = "rheodisk",
+    version,
+    about = "Rheology of sheared attractive soft disks"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run one state point under imposed shear rate (built-in default without FILE).
+    Run {
+        /// RON run file; without it, the built-in default (phi 0.82, u 2e-4, N 1000, gammadot 1e-3).
+        file: Option<PathBuf>,
+        /// Output folder (default: runs/<name of the run file, or "default">).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Continue the run in this folder from its checkpoint.
+        #[arg(long, conflicts_with_all = ["file", "out"])]
+        resume: Option<PathBuf>,
+        /// Print the resolved configuration and exit.
+        #[arg(long)]
+        print_config: bool,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Measure the cost of the real pipeline in ns per atom-step.
+    Bench(bench::BenchArgs),
+}
+
+fn main() -> Result<()> {
+    match Cli::parse().command {
+        Command::Run {
+            file,
+            out,
+            resume,
+            print_config,
+            quiet,
+        } => {
+            if let Some(dir) = resume {
+                let outcome = run::resume(&dir, &mut progress_bar(quiet, "resuming"))
+                    .with_context(|| format!("resuming the run in {}", dir.display()))?;
+                report(&outcome);
+                return Ok(());
+            }
+            let (config, name) = match &file {
+                Some(path) => (load_config(path)?, stem(path)),
+                None => (RunConfig::default(), "default".to_owned()),
+            };
+            if print_config {
+                print!("{}", config.to_ron());
+                return Ok(());
+            }
+            let dir = out.unwrap_or_else(|| Path::new("runs").join(name));
+            if dir.join(run::CHECKPOINT_FILE).exists() || dir.join(run::SUMMARY_FILE).exists() {
+                bail!(
+                    "{} already holds a run; use `rheodisk run --resume {}` to continue it, or choose another --out",
+                    dir.display(),
+                    dir.display()
+                );
+            }
+            eprintln!("run folder: {}", dir.display());
+            let outcome = run::start(&config, &dir, &mut progress_bar(quiet, "shearing"))
+                .with_context(|| {
+                    format!("running {} (files written so far are kept)", dir.display())
+                })?;
+            report(&outcome);
+        }
+        Command::Bench(args) => bench::run(&args)?,
+    }
+    Ok(())
+}
+
+fn stem(path: &Path) -> String {
+    path.file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("run")
+        .to_owned()
+}
+
+fn load_config(path: &Path) -> Result<RunConfig> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let config = RunConfig::from_ron(&text).with_context(|| format!("in {}", path.display()))?;
+    config
+        .validate()
+        .with_context(|| format!("in {}", path.display()))?;
+    Ok(config)
+}
+
+/// A progress callback drawing a bar of strain done, with steps/s and ETA.
+fn progress_bar(quiet: bool, label: &'static str) -> impl FnMut(Progress) {
+    let mut bar: Option<ProgressBar> = None;
+    let mut last_step = 0u64;
+    let mut last_time = std::time::Instant::now();
+    let mut rate = 0.0;
+    move |p: Progress| {
+        if quiet {
+            return;
+        }
+        let bar = bar.get_or_insert_with(|| {
+            let b = ProgressBar::new(p.total_steps);
+            b.set_style(
+                ProgressStyle::with_template(
+                    "{prefix} [{bar:30}] {msg} | {elapsed_precise} elapsed, ETA {eta_precise}",
+                )
+                .expect("valid template")
+                .progress_chars("=> "),
+            );
+            b.set_prefix(label);
+            b
+        });
+        let dt = last_time.elapsed().as_secs_f64();
+        if dt > 0.5 {
+            rate = (p.step - last_step) as f64 / dt;
+            last_step = p.step;
+            last_time = std::time::Instant::now();
+        }
+        bar.set_position(p.step);
+        bar.set_message(format!(
+            "strain {:.3}/{:.3}, {:.0} steps/s",
+            p.strain, p.total_strain, rate
+        ));
+        if p.step >= p.total_steps {
+            bar.finish_and_clear();
+        }
+    }
+}
+
+fn report(outcome: &RunOutcome) {
+    let s = &outcome.summary;
+    println!(
+        "phi = {}, u = {}, gammadot = {}, N = {}, strain window [{:.3}, {:.3}] ({} samples, {} blocks)",
+        s.phi, s.u, s.gammadot, s.n, s.window[0], s.window[1], s.sigma.samples, s.sigma.blocks
+    );
+    println!("sigma = {:.6e} +- {:.2e}", s.sigma.mean, s.sigma.err);
+    println!(
+        "  parts: kinetic {:.4e}, conservative {:.4e}, dissipative {:.4e}",
+        s.sigma_kinetic.mean, s.sigma_conservative.mean, s.sigma_dissipative.mean
+    );
+    println!("p = {:.6e} +- {:.2e}", s.pressure.mean, s.pressure.err);
+    println!(
+        "z = {:.4} +- {:.4} (overlap contacts {:.4})",
+        s.z.mean, s.z.err, s.z_contact.mean
+    );
+    println!(
+        "energy balance power_in / dissipation = {:.4}; {} steps in {:.1} s",
+        s.energy_balance, s.steps, s.wall_seconds
+    );
+    println!("results in {}", outcome.dir.display());
+}

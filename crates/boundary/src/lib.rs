@@ -1,0 +1,274 @@
+//! Simulation boxes for 2D disks: [`Periodic`] and [`LeesEdwards`] shear.
+//!
+//! The box is `[0, L_x) x [0, L_y)`. Velocities in rheodisk are *peculiar*
+//! velocities `c = v - u(r)` relative to the streaming profile
+//! `u(r) = gammadot y x_hat` (origin at `y = 0`). Under Lees-Edwards the image
+//! above the box is shifted by `offset` in `x` and moves with
+//! `gammadot L_y x_hat`; the peculiar velocity is continuous across that
+//! boundary, so wrapping changes positions only.
+//!
+//! [`Boundary::min_image`] is the one minimum-image routine of the program:
+//! forces, damping, neighbour lists and observers all call it.
+
+#![warn(missing_docs)]
+
+use nalgebra::Vector2;
+use serde::{Deserialize, Serialize};
+
+/// A position or separation in the plane.
+pub type Vec2 = Vector2<f64>;
+
+/// Geometry and driving of the simulation box, as seen by the pair loop and
+/// the integrator.
+pub trait Boundary: Copy + Send + Sync + std::fmt::Debug {
+    /// Box length in `x`.
+    fn lx(&self) -> f64;
+    /// Box length in `y`.
+    fn ly(&self) -> f64;
+    /// Box area `L_x L_y`.
+    fn area(&self) -> f64 {
+        self.lx() * self.ly()
+    }
+    /// Imposed shear rate `gammadot` (zero for a periodic box). Units 1/time.
+    fn shear_rate(&self) -> f64;
+    /// Accumulated strain since the start of the run (not wrapped).
+    fn strain(&self) -> f64;
+    /// `x` shift of the image above the box, kept in `[-L_x/2, L_x/2)`.
+    fn offset(&self) -> f64;
+
+    /// Minimum-image form of a separation `dr = r_i - r_j`: the vector
+    /// `r_i - r_j'` to the nearest image `j'` of `j`. Exact for `|r_ij'|`
+    /// below half of the shorter box length.
+    #[inline(always)]
+    fn min_image(&self, mut dr: Vec2) -> Vec2 {
+        let (lx, ly) = (self.lx(), self.ly());
+        let n = (dr.y / ly).round();
+        dr.y -= n * ly;
+        dr.x -= n * self.offset();
+        dr.x -= (dr.x / lx).round() * lx;
+        dr
+    }
+
+    /// Streaming velocity at position `r`: `gammadot y x_hat`.
+    #[inline(always)]
+    fn streaming_velocity(&self, r: Vec2) -> Vec2 {
+        Vec2::new(self.shear_rate() * r.y, 0.0)
+    }
+
+    /// Streaming-velocity difference `u(r_i) - u(r_j')` of a pair with
+    /// minimum-image separation `dr`: `gammadot dr_y x_hat`. The lab-frame
+    /// relative velocity is `c_i - c_j` plus this.
+    #[inline(always)]
+    fn relative_streaming_velocity(&self, dr: Vec2) -> Vec2 {
+        Vec2::new(self.shear_rate() * dr.y, 0.0)
+    }
+
+    /// Maps `r` into the primary box. Crossing the top (bottom) edge shifts
+    /// `x` by `-offset` (`+offset`). Peculiar velocities are unchanged.
+    #[inline(always)]
+    fn wrap(&self, r: &mut Vec2) {
+        let (lx, ly) = (self.lx(), self.ly());
+        let n = (r.y / ly).floor();
+        r.y -= n * ly;
+        r.x -= n * self.offset();
+        r.x = r.x.rem_euclid(lx);
+        // rem_euclid and the subtraction can round to exactly the upper edge.
+        if r.x >= lx {
+            r.x -= lx;
+        }
+        if r.y >= ly {
+            r.y -= ly;
+        }
+    }
+
+    /// Advances the imposed strain by `gammadot dt`.
+    fn advance(&mut self, dt: f64);
+}
+
+/// An invalid box or driving parameter.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum BoundaryError {
+    /// Box lengths must be finite and positive.
+    #[error("box length {axis} = {value}: must be finite and > 0")]
+    NonPositiveLength {
+        /// `"lx"` or `"ly"`.
+        axis: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// The shear rate must be finite.
+    #[error("shear_rate = {value}: must be finite")]
+    NonFiniteShearRate {
+        /// The value given.
+        value: f64,
+    },
+}
+
+fn check_lengths(lx: f64, ly: f64) -> Result<(), BoundaryError> {
+    for (axis, value) in [("lx", lx), ("ly", ly)] {
+        if !(value.is_finite() && value > 0.0) {
+            return Err(BoundaryError::NonPositiveLength { axis, value });
+        }
+    }
+    Ok(())
+}
+
+/// A fully periodic, unsheared box.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Periodic {
+    lx: f64,
+    ly: f64,
+}
+
+impl Periodic {
+    /// A periodic box of lengths `lx`, `ly`.
+    pub fn new(lx: f64, ly: f64) -> Result<Self, BoundaryError> {
+        check_lengths(lx, ly)?;
+        Ok(Self { lx, ly })
+    }
+}
+
+impl Boundary for Periodic {
+    #[inline(always)]
+    fn lx(&self) -> f64 {
+        self.lx
+    }
+    #[inline(always)]
+    fn ly(&self) -> f64 {
+        self.ly
+    }
+    #[inline(always)]
+    fn shear_rate(&self) -> f64 {
+        0.0
+    }
+    fn strain(&self) -> f64 {
+        0.0
+    }
+    #[inline(always)]
+    fn offset(&self) -> f64 {
+        0.0
+    }
+    fn advance(&mut self, _dt: f64) {}
+}
+
+/// Lees-Edwards sliding-brick boundaries: simple shear at rate `gammadot`
+/// with flow along `x` and gradient along `y`.
+///
+/// The strain accumulates without bound; the image offset
+/// `strain L_y` is wrapped into `[-L_x/2, L_x/2)` (a shift by `L_x` is the
+/// same lattice).
+///
+/// ```
+/// use rheodisk_boundary::{Boundary, LeesEdwards, Vec2};
+/// let mut b = LeesEdwards::new(10.0, 10.0, 0.1).unwrap();
+/// b.advance(3.0); // strain 0.3, offset 3.0
+/// // A pair straddling the top edge: j at y = 0.2 is seen from y = 9.9 through
+/// // the image above, shifted by +3.0 in x.
+/// let dr = b.min_image(Vec2::new(5.0, 9.9) - Vec2::new(2.1, 0.2));
+/// assert!((dr - Vec2::new(-0.1, -0.3)).norm() < 1e-12);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LeesEdwards {
+    lx: f64,
+    ly: f64,
+    shear_rate: f64,
+    strain: f64,
+    offset: f64,
+}
+
+impl LeesEdwards {
+    /// A box of lengths `lx`, `ly` sheared at `shear_rate`, at zero strain.
+    pub fn new(lx: f64, ly: f64, shear_rate: f64) -> Result<Self, BoundaryError> {
+        Self::at_strain(lx, ly, shear_rate, 0.0)
+    }
+
+    /// The same box already sheared to `strain`.
+    pub fn at_strain(
+        lx: f64,
+        ly: f64,
+        shear_rate: f64,
+        strain: f64,
+    ) -> Result<Self, BoundaryError> {
+        check_lengths(lx, ly)?;
+        if !shear_rate.is_finite() {
+            return Err(BoundaryError::NonFiniteShearRate { value: shear_rate });
+        }
+        let mut b = Self {
+            lx,
+            ly,
+            shear_rate,
+            strain,
+            offset: 0.0,
+        };
+        b.offset = b.wrapped_offset();
+        Ok(b)
+    }
+
+    fn wrapped_offset(&self) -> f64 {
+        let s = self.strain * self.ly;
+        s - self.lx * (s / self.lx + 0.5).floor()
+    }
+}
+
+impl Boundary for LeesEdwards {
+    #[inline(always)]
+    fn lx(&self) -> f64 {
+        self.lx
+    }
+    #[inline(always)]
+    fn ly(&self) -> f64 {
+        self.ly
+    }
+    #[inline(always)]
+    fn shear_rate(&self) -> f64 {
+        self.shear_rate
+    }
+    fn strain(&self) -> f64 {
+        self.strain
+    }
+    #[inline(always)]
+    fn offset(&self) -> f64 {
+        self.offset
+    }
+    fn advance(&mut self, dt: f64) {
+        self.strain += self.shear_rate * dt;
+        self.offset = self.wrapped_offset();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn offset_stays_in_half_open_interval_and_wraps() {
+        let mut b = LeesEdwards::new(4.0, 3.0, 1.0).unwrap();
+        let mut wrapped = 0;
+        let mut last = b.offset();
+        for _ in 0..1000 {
+            b.advance(0.01);
+            assert!((-2.0..2.0).contains(&b.offset()), "offset {}", b.offset());
+            if b.offset() < last {
+                wrapped += 1;
+            }
+            last = b.offset();
+        }
+        // strain 10 * ly 3 = 30 = 7.5 box lengths: the offset wraps 7 or 8 times
+        assert!((7..=8).contains(&wrapped), "wrapped {wrapped}");
+        assert!((b.strain() - 10.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn wrap_keeps_image_separations() {
+        let mut b = LeesEdwards::new(5.0, 7.0, 0.3).unwrap();
+        b.advance(2.0);
+        let a = Vec2::new(1.0, 6.5);
+        let outside = Vec2::new(4.7, 7.4); // above the box
+        let mut inside = outside;
+        b.wrap(&mut inside);
+        assert!((0.0..5.0).contains(&inside.x) && (0.0..7.0).contains(&inside.y));
+        let d1 = b.min_image(a - outside);
+        let d2 = b.min_image(a - inside);
+        assert!((d1 - d2).norm() < 1e-12, "{d1} vs {d2}");
+    }
+}

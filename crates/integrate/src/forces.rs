@@ -1,0 +1,183 @@
+//! The pair loop: conservative and damping forces in one pass over the half list.
+
+use crate::{PairDamping, Particles};
+use rheodisk_boundary::{Boundary, Vec2};
+use rheodisk_neighbour::NeighbourList;
+use rheodisk_potential::PairPotential;
+use serde::{Deserialize, Serialize};
+
+/// Sums over pairs gathered by a force evaluation that was asked to observe.
+///
+/// Virials are `W_ab = sum_pairs r_ij,a F_ij,b` with `r_ij = r_i - r_j'` and
+/// `F_ij` the force on `i` (each pair once); the pressure tensor's pair part is
+/// `W / A`, and the shear stress is `sigma = -P_xy`. Stored as `[xx, yy, xy]`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct PairSums {
+    /// Total pair potential energy `sum_pairs V`.
+    pub energy: f64,
+    /// Virial of the conservative pair forces, `[xx, yy, xy]`.
+    pub virial_conservative: [f64; 3],
+    /// Virial of the dissipative pair forces, `[xx, yy, xy]`.
+    pub virial_dissipative: [f64; 3],
+    /// Power dissipated by the pair damping, `sum_pairs b (v_ij . r_hat)^2`.
+    pub dissipation: f64,
+    /// Pairs within the interaction range, `r < range(d_ij)`.
+    pub interacting: u64,
+    /// Overlapping pairs, `r < d_ij`.
+    pub overlapping: u64,
+}
+
+impl PairSums {
+    #[inline(always)]
+    fn add_virial(w: &mut [f64; 3], r: Vec2, f: Vec2) {
+        w[0] += r.x * f.x;
+        w[1] += r.y * f.y;
+        w[2] += r.x * f.y;
+    }
+}
+
+/// A damped pair as recorded for the implicit damping solve.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct DampedPair {
+    pub i: u32,
+    pub j: u32,
+    /// Unit vector `r_hat` from `j'` to `i`.
+    pub n: Vec2,
+    /// Distance.
+    pub r: f64,
+    /// Damping coefficient.
+    pub b: f64,
+    /// Streaming part of the normal relative velocity, `gammadot dy n_x`.
+    pub stream: f64,
+}
+
+/// Forces on all particles from the pair potential and the pair damping,
+/// written into `force` (overwritten). Returns the pair sums when `OBSERVE`.
+///
+/// With `COLLECT`, the damping force is not applied; instead every damped pair
+/// is appended to `damped` for an implicit solve.
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+pub(crate) fn pair_loop<P, D, B, const OBSERVE: bool, const COLLECT: bool>(
+    particles: &Particles,
+    nlist: &NeighbourList,
+    potential: &P,
+    damping: &D,
+    boundary: &B,
+    force: &mut [Vec2],
+    damped: &mut Vec<DampedPair>,
+) -> PairSums
+where
+    P: PairPotential,
+    D: PairDamping,
+    B: Boundary,
+{
+    let pos = &particles.pos;
+    let vel = &particles.vel;
+    let diam = &particles.diameter;
+    let mut sums = PairSums::default();
+    force.iter_mut().for_each(|f| *f = Vec2::zeros());
+    damped.clear();
+    for i in 0..pos.len() {
+        let (pi, ci, di) = (pos[i], vel[i], diam[i]);
+        let mut fi = Vec2::zeros();
+        for &j in nlist.neighbours_of(i) {
+            let j = j as usize;
+            let dr = boundary.min_image(pi - pos[j]);
+            let r2 = dr.norm_squared();
+            let d_ij = 0.5 * (di + diam[j]);
+            let range = potential.range(d_ij);
+            if r2 >= range * range {
+                continue;
+            }
+            let r = r2.sqrt();
+            let n = dr / r;
+            let e = potential.eval(r, d_ij);
+            let fc = n * e.force;
+            let b = damping.coefficient(r, d_ij, range);
+            let mut f = fc;
+            if COLLECT {
+                if b > 0.0 {
+                    damped.push(DampedPair {
+                        i: i as u32,
+                        j: j as u32,
+                        n,
+                        r,
+                        b,
+                        stream: boundary.relative_streaming_velocity(dr).dot(&n),
+                    });
+                }
+            } else {
+                let w = (ci - vel[j] + boundary.relative_streaming_velocity(dr)).dot(&n);
+                let fd = n * (-b * w);
+                f += fd;
+                if OBSERVE {
+                    PairSums::add_virial(&mut sums.virial_dissipative, dr, fd);
+                    sums.dissipation += b * w * w;
+                }
+            }
+            fi += f;
+            force[j] -= f;
+            if OBSERVE {
+                sums.energy += e.energy;
+                PairSums::add_virial(&mut sums.virial_conservative, dr, fc);
+                sums.interacting += 1;
+                sums.overlapping += u64::from(r < d_ij);
+            }
+        }
+        force[i] += fi;
+    }
+    sums
+}
+
+/// Forces from the potential and the damping at the current positions and
+/// peculiar velocities, into `force`. The slow-path entry point for tests,
+/// minimisers and observers; the integrator calls the same kernel.
+pub fn pair_forces<P, D, B>(
+    particles: &Particles,
+    nlist: &NeighbourList,
+    potential: &P,
+    damping: &D,
+    boundary: &B,
+    force: &mut [Vec2],
+) -> PairSums
+where
+    P: PairPotential,
+    D: PairDamping,
+    B: Boundary,
+{
+    pair_loop::<P, D, B, true, false>(
+        particles,
+        nlist,
+        potential,
+        damping,
+        boundary,
+        force,
+        &mut Vec::new(),
+    )
+}
+
+/// Applies the damping of the recorded pairs at velocities `vel`: adds the
+/// forces to `force` and, when `sums` is given, the dissipative virial and
+/// the dissipated power.
+pub(crate) fn apply_damping(
+    damped: &[DampedPair],
+    vel: &[Vec2],
+    force: &mut [Vec2],
+    sums: Option<&mut PairSums>,
+) {
+    let mut local = PairSums::default();
+    for p in damped {
+        let (i, j) = (p.i as usize, p.j as usize);
+        let w = (vel[i] - vel[j]).dot(&p.n) + p.stream;
+        let fd = p.n * (-p.b * w);
+        force[i] += fd;
+        force[j] -= fd;
+        PairSums::add_virial(&mut local.virial_dissipative, p.n * p.r, fd);
+        local.dissipation += p.b * w * w;
+    }
+    if let Some(s) = sums {
+        s.virial_dissipative = local.virial_dissipative;
+        s.dissipation = local.dissipation;
+    }
+}

@@ -1,0 +1,66 @@
+//! The particle arrays.
+
+use rheodisk_boundary::Vec2;
+use serde::{Deserialize, Serialize};
+
+/// Positions, peculiar velocities, diameters and masses of all disks.
+///
+/// Structure of arrays; index `i` is one disk throughout.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Particles {
+    /// Positions, wrapped into the box `[0, L_x) x [0, L_y)`.
+    pub pos: Vec<Vec2>,
+    /// Peculiar velocities `c = v - gammadot y x_hat`.
+    pub vel: Vec<Vec2>,
+    /// Diameters (units of `d_s`).
+    pub diameter: Vec<f64>,
+    /// Masses (units of `m`).
+    pub mass: Vec<f64>,
+}
+
+impl Particles {
+    /// Disks at rest at `pos` with the given diameters and unit masses.
+    pub fn at_rest(pos: Vec<Vec2>, diameter: Vec<f64>) -> Self {
+        let n = pos.len();
+        assert_eq!(diameter.len(), n, "one diameter per position");
+        Self {
+            pos,
+            vel: vec![Vec2::zeros(); n],
+            diameter,
+            mass: vec![1.0; n],
+        }
+    }
+
+    /// Number of disks.
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
+
+    /// True when there are no disks.
+    pub fn is_empty(&self) -> bool {
+        self.pos.is_empty()
+    }
+
+    /// Total disk area `sum pi d_i^2 / 4`.
+    pub fn disk_area(&self) -> f64 {
+        self.diameter
+            .iter()
+            .map(|d| std::f64::consts::FRAC_PI_4 * d * d)
+            .sum()
+    }
+
+    /// Total peculiar momentum `sum m_i c_i`.
+    pub fn momentum(&self) -> Vec2 {
+        self.vel.iter().zip(&self.mass).map(|(c, m)| c * *m).sum()
+    }
+
+    /// Largest diameter.
+    pub fn max_diameter(&self) -> f64 {
+        self.diameter.iter().cloned().fold(0.0, f64::max)
+    }
+
+    /// Smallest diameter.
+    pub fn min_diameter(&self) -> f64 {
+        self.diameter.iter().cloned().fold(f64::INFINITY, f64::min)
+    }
+}

@@ -1,0 +1,254 @@
+//! Cell + Verlet neighbour list with a skin, correct at any Lees-Edwards strain.
+//!
+//! The list holds every pair `(i, j)`, `i < j`, whose minimum-image distance
+//! was below `cutoff(d_ij) + skin` at the last build, stored once (a half
+//! list, Newton's third law) and sorted by `i` then `j`. Because of that
+//! order, force sums do not depend on *when* the list was built: pairs
+//! beyond the cutoff add exact zeros. That makes a resumed run reproduce an
+//! uninterrupted one bit for bit.
+//!
+//! Cells are square-ish bins of side at least the list range. Under shear
+//! the rows above and below are searched at `x` shifted by the image offset,
+//! per particle, so no pair is lost at any strain or across the wrap of the
+//! offset. When the box has fewer than three cells along an axis the build
+//! falls back to an all-pairs search.
+//!
+//! Rebuild on need: with peculiar displacements `D_i` since the build and
+//! strain `dg` since then, a pair's separation changed by at most
+//! `|D_i| + |D_j| + |dg| r_list`; [`NeighbourList::must_rebuild`] asks for a
+//! rebuild when `2 max|D| + |dg| r_list` reaches the skin.
+
+#![warn(missing_docs)]
+
+use rheodisk_boundary::{Boundary, Vec2};
+
+/// The list cannot be built for this box.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum NeighbourError {
+    /// The list range must be below half of the shorter box length for the
+    /// minimum image to be unique.
+    #[error(
+        "box too small: list range {list_range:.4} (largest cutoff + skin) must be below half the shorter box length {half_box:.4}; use more particles or a smaller skin"
+    )]
+    BoxTooSmall {
+        /// Largest cutoff plus skin.
+        list_range: f64,
+        /// Half of `min(L_x, L_y)`.
+        half_box: f64,
+    },
+    /// The skin must be finite and positive.
+    #[error("skin = {skin}: must be finite and > 0")]
+    BadSkin {
+        /// The value given.
+        skin: f64,
+    },
+}
+
+/// Verlet half list in compressed-row form, plus the cell grid used to build it.
+#[derive(Debug, Clone, Default)]
+pub struct NeighbourList {
+    skin: f64,
+    max_cutoff: f64,
+    /// `starts[i]..starts[i+1]` indexes the neighbours `j > i` of `i`.
+    starts: Vec<u32>,
+    neighbours: Vec<u32>,
+    // cell grid scratch
+    cell_of: Vec<u32>,
+    cell_starts: Vec<u32>,
+    cell_members: Vec<u32>,
+    strain_at_build: f64,
+    builds: u64,
+}
+
+impl NeighbourList {
+    /// An empty list for pairs up to `max_cutoff` (largest interaction range
+    /// of any pair type) plus `skin`.
+    pub fn new(max_cutoff: f64, skin: f64) -> Result<Self, NeighbourError> {
+        if !(skin.is_finite() && skin > 0.0) {
+            return Err(NeighbourError::BadSkin { skin });
+        }
+        Ok(Self {
+            skin,
+            max_cutoff,
+            ..Self::default()
+        })
+    }
+
+    /// The skin.
+    pub fn skin(&self) -> f64 {
+        self.skin
+    }
+
+    /// Largest list range, `max_cutoff + skin`.
+    pub fn list_range(&self) -> f64 {
+        self.max_cutoff + self.skin
+    }
+
+    /// Number of builds so far.
+    pub fn builds(&self) -> u64 {
+        self.builds
+    }
+
+    /// Number of stored pairs.
+    pub fn len(&self) -> usize {
+        self.neighbours.len()
+    }
+
+    /// True when no pair is stored.
+    pub fn is_empty(&self) -> bool {
+        self.neighbours.is_empty()
+    }
+
+    /// Neighbours `j > i` of particle `i`, ascending.
+    #[inline(always)]
+    pub fn neighbours_of(&self, i: usize) -> &[u32] {
+        &self.neighbours[self.starts[i] as usize..self.starts[i + 1] as usize]
+    }
+
+    /// Number of particles the list was built for.
+    pub fn particles(&self) -> usize {
+        self.starts.len().saturating_sub(1)
+    }
+
+    /// All pairs `(i, j)` in list order.
+    pub fn pairs(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
+        (0..self.particles())
+            .flat_map(move |i| self.neighbours_of(i).iter().map(move |&j| (i, j as usize)))
+    }
+
+    /// Checks the box against the list range.
+    pub fn check_box<B: Boundary>(&self, boundary: &B) -> Result<(), NeighbourError> {
+        let half_box = 0.5 * boundary.lx().min(boundary.ly());
+        if self.list_range() >= half_box {
+            return Err(NeighbourError::BoxTooSmall {
+                list_range: self.list_range(),
+                half_box,
+            });
+        }
+        Ok(())
+    }
+
+    /// True when particles may have moved far enough that a pair within its
+    /// cutoff could be missing: `2 max|D| + |strain - strain_at_build| r_list >= skin`.
+    /// `max_displacement` is the largest peculiar displacement since the build.
+    #[inline]
+    pub fn must_rebuild(&self, max_displacement: f64, strain: f64) -> bool {
+        let dg = (strain - self.strain_at_build).abs();
+        2.0 * max_displacement + dg * self.list_range() >= self.skin
+    }
+
+    /// Rebuilds the list. `cutoff(d_ij)` is the interaction range of a pair of
+    /// contact distance `d_ij` (at most `max_cutoff`); pairs closer than
+    /// `cutoff + skin` are stored. Positions must be wrapped into the box.
+    pub fn build<B: Boundary>(
+        &mut self,
+        positions: &[Vec2],
+        diameters: &[f64],
+        boundary: &B,
+        cutoff: impl Fn(f64) -> f64,
+    ) -> Result<(), NeighbourError> {
+        self.check_box(boundary)?;
+        let n = positions.len();
+        let rl = self.list_range();
+        let ncx = (boundary.lx() / rl).floor() as usize;
+        let ncy = (boundary.ly() / rl).floor() as usize;
+        self.starts.clear();
+        self.neighbours.clear();
+        self.starts.reserve(n + 1);
+        self.starts.push(0);
+        let skin = self.skin;
+        let accept = |i: usize, j: usize| {
+            let d_ij = 0.5 * (diameters[i] + diameters[j]);
+            let r = cutoff(d_ij) + skin;
+            boundary
+                .min_image(positions[i] - positions[j])
+                .norm_squared()
+                < r * r
+        };
+        if ncx < 3 || ncy < 3 {
+            for i in 0..n {
+                for j in i + 1..n {
+                    if accept(i, j) {
+                        self.neighbours.push(j as u32);
+                    }
+                }
+                self.starts.push(self.neighbours.len() as u32);
+            }
+        } else {
+            self.bin(positions, boundary, ncx, ncy);
+            let wx = boundary.lx() / ncx as f64;
+            let offset = boundary.offset();
+            for i in 0..n {
+                let first = self.neighbours.len();
+                let p = positions[i];
+                let cy = (self.cell_of[i] as usize) / ncx;
+                for dy in [-1i64, 0, 1] {
+                    let row = cy as i64 + dy;
+                    // The image above is shifted by +offset: its members sit at
+                    // x_j + offset, so search around x_i - offset (and the
+                    // converse below).
+                    let shift = if row >= ncy as i64 {
+                        -offset
+                    } else if row < 0 {
+                        offset
+                    } else {
+                        0.0
+                    };
+                    let row = row.rem_euclid(ncy as i64) as usize;
+                    let x = p.x + shift;
+                    let c_lo = ((x - rl) / wx).floor() as i64;
+                    let c_hi = ((x + rl) / wx).floor() as i64;
+                    for c in c_lo..=c_hi {
+                        let col = c.rem_euclid(ncx as i64) as usize;
+                        let cell = row * ncx + col;
+                        let members = &self.cell_members
+                            [self.cell_starts[cell] as usize..self.cell_starts[cell + 1] as usize];
+                        for &j in members {
+                            let j = j as usize;
+                            if j > i && accept(i, j) {
+                                self.neighbours.push(j as u32);
+                            }
+                        }
+                    }
+                }
+                self.neighbours[first..].sort_unstable();
+                self.starts.push(self.neighbours.len() as u32);
+            }
+        }
+        self.strain_at_build = boundary.strain();
+        self.builds += 1;
+        Ok(())
+    }
+
+    /// Counting sort of particles into cells.
+    fn bin<B: Boundary>(&mut self, positions: &[Vec2], boundary: &B, ncx: usize, ncy: usize) {
+        let ncell = ncx * ncy;
+        let (sx, sy) = (ncx as f64 / boundary.lx(), ncy as f64 / boundary.ly());
+        self.cell_of.clear();
+        self.cell_of.extend(positions.iter().map(|p| {
+            let cx = ((p.x * sx) as usize).min(ncx - 1);
+            let cy = ((p.y * sy) as usize).min(ncy - 1);
+            (cy * ncx + cx) as u32
+        }));
+        self.cell_starts.clear();
+        self.cell_starts.resize(ncell + 1, 0);
+        for &c in &self.cell_of {
+            self.cell_starts[c as usize + 1] += 1;
+        }
+        for c in 0..ncell {
+            self.cell_starts[c + 1] += self.cell_starts[c];
+        }
+        self.cell_members.clear();
+        self.cell_members.resize(positions.len(), 0);
+        // Fill each cell from its end, walking particles backwards, so members
+        // end up ascending and `cell_starts` ends up as the cell starts.
+        for c in 0..ncell {
+            self.cell_starts[c] = self.cell_starts[c + 1];
+        }
+        for (i, &c) in self.cell_of.iter().enumerate().rev() {
+            let slot = &mut self.cell_starts[c as usize];
+            *slot -= 1;
+            self.cell_members[*slot as usize] = i as u32;
+        }
+    }
+}

@@ -1,0 +1,246 @@
+//! A reusable property-test harness for any [`PairPotential`].
+//!
+//! Each check returns `Err(HarnessFailure)` describing the first violation, so
+//! it can be used from `#[test]`s, from proptest bodies, or from a user's own
+//! crate to vet a new potential:
+//!
+//! ```
+//! use rheodisk_potential::{harness, HarmonicAttractive};
+//! let p = HarmonicAttractive::new(2e-4).unwrap();
+//! harness::check_potential(&p, &[1.0, 1.2, 1.4]).unwrap();
+//! ```
+//!
+//! What is checked:
+//! - force = `-dV/dr` by central differences (step scaled to `r`), kept away
+//!   from the kinks the potential declares;
+//! - energy and force continuous across every kink;
+//! - energy and force exactly zero at and beyond `range(d_ij)`;
+//! - every value finite.
+
+use crate::PairPotential;
+
+/// The first property a potential was found to violate, with the numbers.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum HarnessFailure {
+    /// Central-difference derivative of the energy disagrees with the force.
+    #[error(
+        "force != -dV/dr at r = {r} (d_ij = {d_ij}): force {force}, -dV/dr {numeric}, tolerance {tolerance}"
+    )]
+    ForceNotGradient {
+        /// Distance.
+        r: f64,
+        /// Contact distance.
+        d_ij: f64,
+        /// Force returned by the potential.
+        force: f64,
+        /// `-(V(r+h) - V(r-h)) / 2h`.
+        numeric: f64,
+        /// Allowed difference.
+        tolerance: f64,
+    },
+    /// Energy or force jumps across a kink.
+    #[error(
+        "{quantity} jumps at the kink r = {kink} (d_ij = {d_ij}): {below} below, {above} above"
+    )]
+    Discontinuous {
+        /// `"energy"` or `"force"`.
+        quantity: &'static str,
+        /// Kink position.
+        kink: f64,
+        /// Contact distance.
+        d_ij: f64,
+        /// Value just below the kink.
+        below: f64,
+        /// Value just above the kink.
+        above: f64,
+    },
+    /// Non-zero energy or force at or beyond the declared range.
+    #[error(
+        "non-zero beyond range {range} at r = {r} (d_ij = {d_ij}): energy {energy}, force {force}"
+    )]
+    NonZeroBeyondRange {
+        /// Declared range.
+        range: f64,
+        /// Distance checked.
+        r: f64,
+        /// Contact distance.
+        d_ij: f64,
+        /// Energy found.
+        energy: f64,
+        /// Force found.
+        force: f64,
+    },
+    /// A NaN or infinity.
+    #[error("non-finite value at r = {r} (d_ij = {d_ij}): energy {energy}, force {force}")]
+    NonFinite {
+        /// Distance.
+        r: f64,
+        /// Contact distance.
+        d_ij: f64,
+        /// Energy found.
+        energy: f64,
+        /// Force found.
+        force: f64,
+    },
+}
+
+/// Relative step of the central difference: `h = STEP * r`.
+const STEP: f64 = 1e-6;
+
+/// Checks `force(r) = -dV/dr` by central differences at `r`, unless `r` lies
+/// within a few steps of a declared kink (then `Ok(false)`: not checked).
+/// Returns `Ok(true)` when the check ran and passed.
+pub fn check_force_is_minus_gradient<P: PairPotential>(
+    pot: &P,
+    r: f64,
+    d_ij: f64,
+) -> Result<bool, HarnessFailure> {
+    let h = STEP * r;
+    if pot.kinks(d_ij).iter().any(|&k| (r - k).abs() < 4.0 * h) {
+        return Ok(false);
+    }
+    let here = finite(pot, r, d_ij)?;
+    let plus = finite(pot, r + h, d_ij)?;
+    let minus = finite(pot, r - h, d_ij)?;
+    let numeric = -(plus.energy - minus.energy) / (2.0 * h);
+    // Truncation error ~ h^2 V''' (zero for piecewise quadratics) plus round-off
+    // ~ ulp(V) / h; scale both by the local force and stiffness.
+    let energy_scale = here
+        .energy
+        .abs()
+        .max(plus.energy.abs())
+        .max(minus.energy.abs());
+    let tolerance = 1e-6 * here.force.abs()
+        + 4.0 * f64::EPSILON * energy_scale / h
+        + 1e-9 * pot.stiffness(d_ij) * h;
+    if (here.force - numeric).abs() > tolerance {
+        return Err(HarnessFailure::ForceNotGradient {
+            r,
+            d_ij,
+            force: here.force,
+            numeric,
+            tolerance,
+        });
+    }
+    Ok(true)
+}
+
+/// Checks that energy and force are continuous across every declared kink
+/// (the range included, where both must reach zero from below).
+pub fn check_continuity_at_kinks<P: PairPotential>(
+    pot: &P,
+    d_ij: f64,
+) -> Result<(), HarnessFailure> {
+    for kink in pot.kinks(d_ij) {
+        let delta = 1e-9 * kink;
+        let below = finite(pot, kink - delta, d_ij)?;
+        let above = finite(pot, kink + delta, d_ij)?;
+        // Over 2 delta a continuous function changes by at most |F| 2 delta
+        // (energy) or stiffness 2 delta (force); allow a factor 4 and round-off.
+        let force_scale = below.force.abs().max(above.force.abs());
+        let e_tol = 8.0 * delta * force_scale + 1e-14 * (1.0 + below.energy.abs());
+        let f_tol = 8.0 * delta * pot.stiffness(d_ij) + 1e-12 * (1.0 + force_scale);
+        if (below.energy - above.energy).abs() > e_tol {
+            return Err(HarnessFailure::Discontinuous {
+                quantity: "energy",
+                kink,
+                d_ij,
+                below: below.energy,
+                above: above.energy,
+            });
+        }
+        if (below.force - above.force).abs() > f_tol {
+            return Err(HarnessFailure::Discontinuous {
+                quantity: "force",
+                kink,
+                d_ij,
+                below: below.force,
+                above: above.force,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Checks that energy and force are exactly zero at `r = range(d_ij)` and at
+/// several distances beyond it.
+pub fn check_vanishes_beyond_range<P: PairPotential>(
+    pot: &P,
+    d_ij: f64,
+) -> Result<(), HarnessFailure> {
+    let range = pot.range(d_ij);
+    for factor in [1.0, 1.0 + 1e-12, 1.0 + 1e-6, 1.01, 1.5, 3.0, 100.0] {
+        let r = range * factor;
+        let e = finite(pot, r, d_ij)?;
+        if e.energy != 0.0 || e.force != 0.0 {
+            return Err(HarnessFailure::NonZeroBeyondRange {
+                range,
+                r,
+                d_ij,
+                energy: e.energy,
+                force: e.force,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// What [`check_potential`] covered.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct HarnessReport {
+    /// Distances at which the gradient check ran.
+    pub gradient_points: usize,
+    /// Kinks checked for continuity.
+    pub kinks: usize,
+}
+
+/// Runs every check for each contact distance in `d_values`: the gradient on a
+/// dense grid from `0.5 d_ij` to `1.2 range` (denser near each kink), then
+/// continuity and the cutoff.
+pub fn check_potential<P: PairPotential>(
+    pot: &P,
+    d_values: &[f64],
+) -> Result<HarnessReport, HarnessFailure> {
+    let mut report = HarnessReport {
+        gradient_points: 0,
+        kinks: 0,
+    };
+    for &d_ij in d_values {
+        let range = pot.range(d_ij);
+        let (lo, hi) = (0.5 * d_ij, 1.2 * range);
+        let n = 4000;
+        let mut points: Vec<f64> = (0..=n)
+            .map(|k| lo + (hi - lo) * k as f64 / n as f64)
+            .collect();
+        for kink in pot.kinks(d_ij) {
+            for m in 1..=50 {
+                let off = kink * 1e-5 * m as f64;
+                points.push(kink - off);
+                points.push(kink + off);
+            }
+        }
+        for r in points {
+            if check_force_is_minus_gradient(pot, r, d_ij)? {
+                report.gradient_points += 1;
+            }
+        }
+        check_continuity_at_kinks(pot, d_ij)?;
+        report.kinks += pot.kinks(d_ij).len();
+        check_vanishes_beyond_range(pot, d_ij)?;
+    }
+    Ok(report)
+}
+
+fn finite<P: PairPotential>(pot: &P, r: f64, d_ij: f64) -> Result<crate::PairEval, HarnessFailure> {
+    let e = pot.eval(r, d_ij);
+    if e.energy.is_finite() && e.force.is_finite() {
+        Ok(e)
+    } else {
+        Err(HarnessFailure::NonFinite {
+            r,
+            d_ij,
+            energy: e.energy,
+            force: e.force,
+        })
+    }
+}

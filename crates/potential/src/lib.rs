@@ -1,0 +1,105 @@
+//! Pair potentials for soft disks.
+//!
+//! A potential is a small `Copy` value implementing [`PairPotential`]; the force
+//! loop is generic over it, so every potential compiles into its own inlined
+//! kernel. Conventions used throughout:
+//!
+//! - `r` is the centre-centre distance, `d_ij = (d_i + d_j) / 2` the contact
+//!   distance, `x = r / d_ij`.
+//! - [`PairEval::force`] is the force along `r_hat = r_ij / r` on particle `i`,
+//!   **positive = repulsive**; it equals `-dV/dr`.
+//! - Energies are in units of `eps`, lengths of the small diameter `d_s`.
+//!
+//! [`harness`] checks any potential (a user's included) for force/energy
+//! consistency, continuity at kinks and a clean cutoff.
+
+#![warn(missing_docs)]
+
+mod harmonic;
+pub mod harness;
+mod hertzian;
+
+pub use harmonic::HarmonicAttractive;
+pub use hertzian::Hertzian;
+
+use serde::{Deserialize, Serialize};
+
+/// Energy and radial force of one pair at one distance.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PairEval {
+    /// Pair energy `V(r)`, units of `eps`.
+    pub energy: f64,
+    /// Force along `r_hat` on `i`, `-dV/dr`; positive = repulsive. Units `eps / d_s`.
+    pub force: f64,
+}
+
+/// A central, short-ranged pair potential between disks of contact distance `d_ij`.
+///
+/// Implementations must be cheap to copy and free of interior state: the
+/// force loop copies them into each thread and inlines [`PairPotential::eval`].
+pub trait PairPotential: Copy + Send + Sync + std::fmt::Debug {
+    /// Interaction range for a pair of contact distance `d_ij`: energy and
+    /// force are zero for `r >= range(d_ij)`.
+    fn range(&self, d_ij: f64) -> f64;
+
+    /// Energy and force at distance `r > 0`. Must return zeros for `r >= range(d_ij)`.
+    fn eval(&self, r: f64, d_ij: f64) -> PairEval;
+
+    /// Distances (for contact distance `d_ij`) where the force is not smooth.
+    /// The harness checks continuity there and keeps finite differences away.
+    fn kinks(&self, d_ij: f64) -> Vec<f64> {
+        vec![self.range(d_ij)]
+    }
+
+    /// Largest stiffness `|d force / d r|` for contact distance `d_ij`, used to
+    /// check the timestep against the contact period. Units `eps / d_s^2`.
+    fn stiffness(&self, d_ij: f64) -> f64;
+}
+
+/// The potentials shipped with rheodisk, as written in a run file.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum PotentialSpec {
+    /// Eq. 1 of Irani, Chaudhuri & Heussinger (2014): harmonic repulsion with a
+    /// short-ranged attractive shell of width `2 u d_ij`.
+    HarmonicAttractive {
+        /// Attraction parameter `u >= 0` (dimensionless).
+        u: f64,
+        /// Energy scale `eps > 0`.
+        #[serde(default = "one")]
+        eps: f64,
+    },
+    /// Hertzian repulsion `V = (2/5) eps (1 - x)^(5/2)`.
+    Hertzian {
+        /// Energy scale `eps > 0`.
+        #[serde(default = "one")]
+        eps: f64,
+    },
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+impl Default for PotentialSpec {
+    fn default() -> Self {
+        PotentialSpec::HarmonicAttractive { u: 2e-4, eps: 1.0 }
+    }
+}
+
+/// A potential parameter outside its allowed range.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PotentialError {
+    /// `u` must be finite and `>= 0`.
+    #[error("potential.u = {u}: the attraction parameter must be finite and >= 0")]
+    NegativeAttraction {
+        /// The value given.
+        u: f64,
+    },
+    /// `eps` must be finite and `> 0`.
+    #[error("potential.eps = {eps}: the energy scale must be finite and > 0")]
+    NonPositiveEnergy {
+        /// The value given.
+        eps: f64,
+    },
+}

@@ -1,0 +1,44 @@
+//! rheodisk: shear bidisperse 2D soft disks with short-range attraction and
+//! measure their rheology.
+//!
+//! This facade re-exports the physics crates and adds what composes them:
+//! the random [`Packing`], the [`Simulation`] builder, the RON run file
+//! ([`RunConfig`]) and the run folder with its checkpoints ([`run`]).
+//!
+//! ```no_run
+//! use rheodisk::{Packing, Simulation, HarmonicAttractive, OverlapDamping};
+//! let mut sim = Simulation::builder()
+//!     .packing(Packing::bidisperse(1000, 1.4).phi(0.82).seed(7))
+//!     .potential(HarmonicAttractive::new(2e-4).unwrap())
+//!     .damping(OverlapDamping { b: 2.0 })
+//!     .shear_rate(1e-3)
+//!     .dt(0.1)
+//!     .build()
+//!     .unwrap();
+//! sim.run_for_strain(1.0).unwrap();
+//! ```
+
+#![warn(missing_docs)]
+
+pub mod config;
+mod error;
+mod packing;
+pub mod run;
+mod simulation;
+
+pub use config::RunConfig;
+pub use error::Error;
+pub use packing::Packing;
+pub use simulation::{Dynamics, Simulation, SimulationBuilder};
+
+pub use rheodisk_boundary::{self as boundary, Boundary, LeesEdwards, Periodic, Vec2};
+pub use rheodisk_integrate::{
+    self as integrate, FullRangeDamping, NoDamping, OverlapDamping, PairDamping, PairSums,
+    Particles, Scheme, State, fire::FireParams,
+};
+pub use rheodisk_neighbour::{self as neighbour, NeighbourList};
+pub use rheodisk_observe::{self as observe, Estimate, Observer, Sample, Snapshot, Thermo};
+pub use rheodisk_potential::{self as potential, HarmonicAttractive, Hertzian, PairPotential};
+
+/// Version of the program, written into every resolved configuration.
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");

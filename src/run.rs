@@ -1,0 +1,350 @@
+//! A run folder: the resolved configuration, the time series, the summary and
+//! a checkpoint, all written to a temporary name and renamed.
+//!
+//! ```text
+//! DIR/config.ron        resolved run file (seed and program version included)
+//! DIR/timeseries.csv    one row per sample (see `Sample::COLUMNS`)
+//! DIR/summary.json      steady-state means with block-average errors
+//! DIR/checkpoint.json   exact state; `resume` continues bit for bit
+//! ```
+
+use crate::config::{DampingSpec, RunConfig};
+use crate::{Error, Simulation, SimulationBuilder};
+use rheodisk_integrate::{FullRangeDamping, NoDamping, OverlapDamping, PairDamping, StepInfo};
+use rheodisk_observe::{Estimate, Sample, Snapshot, block_average};
+use rheodisk_potential::{HarmonicAttractive, Hertzian, PairPotential, PotentialSpec};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// File names inside a run folder.
+pub const CONFIG_FILE: &str = "config.ron";
+/// Time series file.
+pub const TIMESERIES_FILE: &str = "timeseries.csv";
+/// Summary file.
+pub const SUMMARY_FILE: &str = "summary.json";
+/// Checkpoint file.
+pub const CHECKPOINT_FILE: &str = "checkpoint.json";
+
+impl RunConfig {
+    /// Validates the configuration and builds its simulation, from a fresh
+    /// packing or from a serialised state.
+    pub fn simulation(&self, state: Option<serde_json::Value>) -> Result<Simulation, Error> {
+        self.validate()?;
+        let mut b = Simulation::builder()
+            .packing(self.packing())
+            .shear_rate(self.shear_rate)
+            .dt(self.integrator.dt)
+            .scheme(self.integrator.scheme)
+            .skin(self.integrator.skin)
+            .relax(self.relax)
+            .mass(self.system.mass)
+            .sample_every_steps(self.steps_per_sample());
+        if let Some(s) = state {
+            b = b.state(s);
+        }
+        match self.potential {
+            PotentialSpec::HarmonicAttractive { u, eps } => with_damping(
+                b.potential(HarmonicAttractive::with_eps(u, eps)?),
+                self.damping,
+            ),
+            PotentialSpec::Hertzian { eps } => {
+                with_damping(b.potential(Hertzian::new(eps)?), self.damping)
+            }
+        }
+    }
+}
+
+fn with_damping<P: PairPotential + 'static, D: PairDamping + 'static>(
+    b: SimulationBuilder<P, D>,
+    spec: DampingSpec,
+) -> Result<Simulation, Error> {
+    match spec {
+        DampingSpec::Overlap { b: c } => b.damping(OverlapDamping { b: c }).build(),
+        DampingSpec::FullRange { b: c } => b.damping(FullRangeDamping { b: c }).build(),
+        DampingSpec::None => b.damping(NoDamping).build(),
+    }
+}
+
+/// Everything needed to continue a run exactly.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Checkpoint {
+    /// The resolved configuration.
+    pub config: RunConfig,
+    /// The integrator state.
+    pub state: serde_json::Value,
+    /// Samples so far.
+    pub samples: Vec<Sample>,
+    /// Wall time spent so far, seconds.
+    pub wall_seconds: f64,
+}
+
+/// The steady-state result of a run.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Summary {
+    /// Packing fraction.
+    pub phi: f64,
+    /// Attraction parameter (0 for purely repulsive potentials).
+    pub u: f64,
+    /// Imposed shear rate.
+    pub gammadot: f64,
+    /// Number of disks.
+    pub n: usize,
+    /// Seed.
+    pub seed: u64,
+    /// Timestep.
+    pub dt: f64,
+    /// Averaging window in strain, `[start, end]`.
+    pub window: [f64; 2],
+    /// Shear stress `sigma = -P_xy`.
+    pub sigma: Estimate,
+    /// Kinetic part of `sigma`.
+    pub sigma_kinetic: Estimate,
+    /// Conservative pair part of `sigma`.
+    pub sigma_conservative: Estimate,
+    /// Dissipative pair part of `sigma`.
+    pub sigma_dissipative: Estimate,
+    /// Pressure.
+    pub pressure: Estimate,
+    /// Coordination number (neighbours within the interaction range).
+    pub z: Estimate,
+    /// Overlapping-contact number.
+    pub z_contact: Estimate,
+    /// Potential energy per disk.
+    pub energy_potential: Estimate,
+    /// Kinetic energy per disk.
+    pub energy_kinetic: Estimate,
+    /// Power in, `sigma gammadot A`.
+    pub power_in: Estimate,
+    /// Power dissipated by the damping.
+    pub dissipation: Estimate,
+    /// `mean(power_in) / mean(dissipation)`: 1 in an exact steady state.
+    pub energy_balance: f64,
+    /// Steps run.
+    pub steps: u64,
+    /// Neighbour-list builds (this session of the run).
+    pub rebuilds: u64,
+    /// Wall time of the whole run, seconds.
+    pub wall_seconds: f64,
+    /// Program version.
+    pub program_version: String,
+}
+
+impl Summary {
+    /// Steady-state averages over the run's window. `None` if the window holds
+    /// too few samples.
+    pub fn from_samples(
+        config: &RunConfig,
+        samples: &[Sample],
+        steps: u64,
+        info: StepInfo,
+        wall_seconds: f64,
+    ) -> Option<Self> {
+        let window: Vec<&Sample> = samples
+            .iter()
+            .filter(|s| s.strain >= config.run.transient - 1e-9)
+            .collect();
+        let blocks = config.run.blocks;
+        let est = |f: fn(&Sample) -> f64| {
+            let v: Vec<f64> = window.iter().map(|s| f(s)).collect();
+            block_average(&v, blocks)
+        };
+        let power_in = est(|s| s.power_in)?;
+        let dissipation = est(|s| s.dissipation)?;
+        let u = match config.potential {
+            PotentialSpec::HarmonicAttractive { u, .. } => u,
+            PotentialSpec::Hertzian { .. } => 0.0,
+        };
+        Some(Self {
+            phi: config.system.phi,
+            u,
+            gammadot: config.shear_rate,
+            n: config.system.n,
+            seed: config.seed,
+            dt: config.integrator.dt,
+            window: [window.first()?.strain, window.last()?.strain],
+            sigma: est(|s| s.sigma)?,
+            sigma_kinetic: est(|s| s.sigma_kinetic)?,
+            sigma_conservative: est(|s| s.sigma_conservative)?,
+            sigma_dissipative: est(|s| s.sigma_dissipative)?,
+            pressure: est(|s| s.pressure)?,
+            z: est(|s| s.z)?,
+            z_contact: est(|s| s.z_contact)?,
+            energy_potential: est(|s| s.energy_potential)?,
+            energy_kinetic: est(|s| s.energy_kinetic)?,
+            energy_balance: power_in.mean / dissipation.mean,
+            power_in,
+            dissipation,
+            steps,
+            rebuilds: info.rebuilds,
+            wall_seconds,
+            program_version: crate::VERSION.to_owned(),
+        })
+    }
+}
+
+/// Progress of a run, reported after every sample.
+#[derive(Debug, Clone, Copy)]
+pub struct Progress {
+    /// Steps done.
+    pub step: u64,
+    /// Steps of the whole run.
+    pub total_steps: u64,
+    /// Strain done.
+    pub strain: f64,
+    /// Strain of the whole run.
+    pub total_strain: f64,
+}
+
+/// Writes `contents` to `path` through a temporary file and a rename, so a
+/// killed run never leaves a torn file.
+pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), Error> {
+    let tmp = path.with_extension(format!(
+        "{}.tmp",
+        path.extension().and_then(|e| e.to_str()).unwrap_or("")
+    ));
+    let io = |source| Error::Io {
+        path: path.to_owned(),
+        source,
+    };
+    std::fs::write(&tmp, contents).map_err(io)?;
+    std::fs::rename(&tmp, path).map_err(io)
+}
+
+fn read(path: &Path) -> Result<String, Error> {
+    std::fs::read_to_string(path).map_err(|source| Error::Io {
+        path: path.to_owned(),
+        source,
+    })
+}
+
+/// The time series as CSV text.
+pub fn timeseries_csv(samples: &[Sample]) -> String {
+    let mut out = Sample::COLUMNS.join(",");
+    out.push('\n');
+    for s in samples {
+        let row: Vec<String> = s.values().iter().map(|v| format!("{v:e}")).collect();
+        out.push_str(&row.join(","));
+        out.push('\n');
+    }
+    out
+}
+
+/// A run folder and what was computed in it.
+#[derive(Debug)]
+pub struct RunOutcome {
+    /// The folder.
+    pub dir: PathBuf,
+    /// Its summary.
+    pub summary: Summary,
+    /// All samples.
+    pub samples: Vec<Sample>,
+}
+
+/// Starts a run of `config` in `dir` (created if needed) and runs it to the end.
+pub fn start(
+    config: &RunConfig,
+    dir: &Path,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<RunOutcome, Error> {
+    config.validate()?;
+    std::fs::create_dir_all(dir).map_err(|source| Error::Io {
+        path: dir.to_owned(),
+        source,
+    })?;
+    let mut resolved = config.clone();
+    resolved.program_version = Some(crate::VERSION.to_owned());
+    write_atomic(&dir.join(CONFIG_FILE), resolved.to_ron().as_bytes())?;
+    let sim = resolved.simulation(None)?;
+    execute(resolved, sim, Vec::new(), 0.0, dir, progress)
+}
+
+/// Continues the run in `dir` from its checkpoint.
+pub fn resume(dir: &Path, progress: &mut dyn FnMut(Progress)) -> Result<RunOutcome, Error> {
+    let path = dir.join(CHECKPOINT_FILE);
+    let cp: Checkpoint = serde_json::from_str(&read(&path)?).map_err(|e| Error::Format {
+        path: path.clone(),
+        message: e.to_string(),
+    })?;
+    let sim = cp.config.simulation(Some(cp.state))?;
+    execute(cp.config, sim, cp.samples, cp.wall_seconds, dir, progress)
+}
+
+fn execute(
+    config: RunConfig,
+    mut sim: Simulation,
+    mut samples: Vec<Sample>,
+    wall_before: f64,
+    dir: &Path,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<RunOutcome, Error> {
+    let clock = Instant::now();
+    let total = config.total_steps();
+    let per_sample = config.steps_per_sample();
+    let samples_per_checkpoint =
+        ((config.run.checkpoint_every / config.run.sample_every).round() as u64).max(1);
+    let total_strain = total as f64 * config.shear_rate * config.integrator.dt;
+    let save = |sim: &Simulation, samples: &[Sample], wall: f64| -> Result<(), Error> {
+        let cp = Checkpoint {
+            config: config.clone(),
+            state: sim.dynamics().state_json(),
+            samples: samples.to_vec(),
+            wall_seconds: wall,
+        };
+        write_atomic(
+            &dir.join(CHECKPOINT_FILE),
+            serde_json::to_string(&cp).expect("serialises").as_bytes(),
+        )?;
+        write_atomic(
+            &dir.join(TIMESERIES_FILE),
+            timeseries_csv(samples).as_bytes(),
+        )
+    };
+    while sim.dynamics().steps() < total {
+        let chunk = (per_sample * samples_per_checkpoint).min(total - sim.dynamics().steps());
+        let mut on_sample = |s: &Snapshot<'_>| {
+            samples.push(Sample::from_snapshot(s));
+            progress(Progress {
+                step: s.step,
+                total_steps: total,
+                strain: s.strain,
+                total_strain,
+            });
+        };
+        if let Err(e) = sim.advance(chunk, &mut on_sample) {
+            // Keep what was computed: the time series up to the failure.
+            write_atomic(
+                &dir.join(TIMESERIES_FILE),
+                timeseries_csv(&samples).as_bytes(),
+            )?;
+            return Err(e);
+        }
+        save(&sim, &samples, wall_before + clock.elapsed().as_secs_f64())?;
+    }
+    let wall = wall_before + clock.elapsed().as_secs_f64();
+    let summary = Summary::from_samples(
+        &config,
+        &samples,
+        sim.dynamics().steps(),
+        sim.dynamics().info(),
+        wall,
+    )
+    .ok_or_else(|| {
+        crate::config::ConfigError::out_of_range(
+            "run.sample_every",
+            config.run.sample_every,
+            "small enough for two samples per block in the window",
+        )
+    })?;
+    write_atomic(
+        &dir.join(SUMMARY_FILE),
+        serde_json::to_string_pretty(&summary)
+            .expect("serialises")
+            .as_bytes(),
+    )?;
+    Ok(RunOutcome {
+        dir: dir.to_owned(),
+        summary,
+        samples,
+    })
+}

@@ -1,0 +1,367 @@
+//! The pipeline builder and the running simulation.
+
+use crate::{Error, Packing};
+use rheodisk_boundary::{Boundary, LeesEdwards, Periodic};
+use rheodisk_integrate::fire::{self, FireInfo, FireParams};
+use rheodisk_integrate::{
+    IntegrateError, Integrator, OverlapDamping, PairDamping, Particles, Scheme, State, StepInfo,
+};
+use rheodisk_observe::{Observer, Snapshot};
+use rheodisk_potential::{HarmonicAttractive, PairPotential};
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+
+/// A running simulation behind one dynamic call per step: the concrete
+/// potential, damping and box are fixed when it is built, and the step under
+/// this trait is fully monomorphised.
+pub trait Dynamics: Send {
+    /// Advances one step; with `observe`, gathers the pair sums at its end.
+    fn step(&mut self, observe: bool) -> Result<(), IntegrateError>;
+    /// The current state for observers (pair sums of the last observed step).
+    fn snapshot(&self) -> Snapshot<'_>;
+    /// The evolving state, serialised exactly (for checkpoints).
+    fn state_json(&self) -> serde_json::Value;
+    /// Work counters.
+    fn info(&self) -> StepInfo;
+    /// Steps done.
+    fn steps(&self) -> u64;
+    /// Accumulated strain.
+    fn strain(&self) -> f64;
+    /// The disks.
+    fn particles(&self) -> &Particles;
+}
+
+impl<P, D, B> Dynamics for Integrator<P, D, B>
+where
+    P: PairPotential + 'static,
+    D: PairDamping + 'static,
+    B: Boundary + Serialize + 'static,
+{
+    fn step(&mut self, observe: bool) -> Result<(), IntegrateError> {
+        Integrator::step(self, observe)
+    }
+
+    fn snapshot(&self) -> Snapshot<'_> {
+        let s = self.state();
+        Snapshot {
+            step: s.step,
+            time: s.time,
+            strain: s.boundary.strain(),
+            shear_rate: s.boundary.shear_rate(),
+            box_lengths: (s.boundary.lx(), s.boundary.ly()),
+            particles: &s.particles,
+            sums: self.pair_sums(),
+        }
+    }
+
+    fn state_json(&self) -> serde_json::Value {
+        serde_json::to_value(self.state()).expect("the state serialises")
+    }
+
+    fn info(&self) -> StepInfo {
+        Integrator::info(self)
+    }
+
+    fn steps(&self) -> u64 {
+        self.state().step
+    }
+
+    fn strain(&self) -> f64 {
+        self.state().boundary.strain()
+    }
+
+    fn particles(&self) -> &Particles {
+        &self.state().particles
+    }
+}
+
+/// A simulation: the dynamics plus the observers that sample it.
+pub struct Simulation {
+    dynamics: Box<dyn Dynamics>,
+    observers: Vec<Box<dyn Observer>>,
+    steps_per_sample: u64,
+    shear_rate: f64,
+    dt: f64,
+    relaxation: Option<FireInfo>,
+}
+
+impl std::fmt::Debug for Simulation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Simulation")
+            .field("steps", &self.dynamics.steps())
+            .field("strain", &self.dynamics.strain())
+            .field("steps_per_sample", &self.steps_per_sample)
+            .finish()
+    }
+}
+
+impl Simulation {
+    /// A builder with the reference study's defaults: `u = 2e-4`, `b = 2`,
+    /// `dt = 0.1`, implicit damping, skin 0.3.
+    pub fn builder() -> SimulationBuilder<HarmonicAttractive, OverlapDamping> {
+        SimulationBuilder {
+            packing: None,
+            particles: None,
+            potential: HarmonicAttractive::new(2e-4).expect("valid default"),
+            damping: OverlapDamping { b: 2.0 },
+            shear_rate: None,
+            dt: 0.1,
+            scheme: Scheme::default(),
+            skin: 0.3,
+            relax: None,
+            mass: 1.0,
+            steps_per_sample: 100,
+            observers: Vec::new(),
+            state: None,
+        }
+    }
+
+    /// The dynamics.
+    pub fn dynamics(&self) -> &dyn Dynamics {
+        self.dynamics.as_ref()
+    }
+
+    /// Steps between observations.
+    pub fn steps_per_sample(&self) -> u64 {
+        self.steps_per_sample
+    }
+
+    /// Imposed shear rate.
+    pub fn shear_rate(&self) -> f64 {
+        self.shear_rate
+    }
+
+    /// Timestep.
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// What the FIRE relaxation reached, if one ran.
+    pub fn relaxation(&self) -> Option<FireInfo> {
+        self.relaxation
+    }
+
+    /// Advances `steps` steps, calling the observers (and then `on_sample`)
+    /// after every step whose count is a multiple of the sampling interval.
+    pub fn advance(
+        &mut self,
+        steps: u64,
+        on_sample: &mut dyn FnMut(&Snapshot<'_>),
+    ) -> Result<(), Error> {
+        for _ in 0..steps {
+            let observe = (self.dynamics.steps() + 1).is_multiple_of(self.steps_per_sample);
+            self.dynamics.step(observe)?;
+            if observe {
+                let snap = self.dynamics.snapshot();
+                for o in &mut self.observers {
+                    o.observe(&snap);
+                }
+                on_sample(&snap);
+            }
+        }
+        Ok(())
+    }
+
+    /// Advances by `strain` (rounded to whole steps) without a callback.
+    pub fn run_for_strain(&mut self, strain: f64) -> Result<(), Error> {
+        let steps = crate::config::steps_for(strain, self.shear_rate, self.dt);
+        self.advance(steps, &mut |_| {})
+    }
+}
+
+/// Composes a [`Simulation`]: packing, potential, damping, boundary,
+/// integration and observers. Validates the whole setup in [`build`](Self::build).
+#[must_use]
+pub struct SimulationBuilder<P, D> {
+    packing: Option<Packing>,
+    particles: Option<(Particles, (f64, f64))>,
+    potential: P,
+    damping: D,
+    shear_rate: Option<f64>,
+    dt: f64,
+    scheme: Scheme,
+    skin: f64,
+    relax: Option<FireParams>,
+    mass: f64,
+    steps_per_sample: u64,
+    observers: Vec<Box<dyn Observer>>,
+    state: Option<serde_json::Value>,
+}
+
+impl<P: PairPotential + 'static, D: PairDamping + 'static> SimulationBuilder<P, D> {
+    /// Start from a random packing.
+    pub fn packing(mut self, packing: Packing) -> Self {
+        self.packing = Some(packing);
+        self
+    }
+
+    /// Start from given disks in a box of lengths `(L_x, L_y)`.
+    pub fn particles(mut self, particles: Particles, box_lengths: (f64, f64)) -> Self {
+        self.particles = Some((particles, box_lengths));
+        self
+    }
+
+    /// The pair potential (any type implementing [`PairPotential`]).
+    pub fn potential<Q: PairPotential + 'static>(self, potential: Q) -> SimulationBuilder<Q, D> {
+        let damping = self.damping;
+        self.with(potential, damping)
+    }
+
+    /// The pair damping.
+    pub fn damping<E: PairDamping + 'static>(self, damping: E) -> SimulationBuilder<P, E> {
+        let potential = self.potential;
+        self.with(potential, damping)
+    }
+
+    fn with<Q, E>(self, potential: Q, damping: E) -> SimulationBuilder<Q, E> {
+        SimulationBuilder {
+            packing: self.packing,
+            particles: self.particles,
+            potential,
+            damping,
+            shear_rate: self.shear_rate,
+            dt: self.dt,
+            scheme: self.scheme,
+            skin: self.skin,
+            relax: self.relax,
+            mass: self.mass,
+            steps_per_sample: self.steps_per_sample,
+            observers: self.observers,
+            state: self.state,
+        }
+    }
+
+    /// Lees-Edwards shear at rate `gammadot` (without it: a periodic box at rest).
+    pub fn shear_rate(mut self, gammadot: f64) -> Self {
+        self.shear_rate = Some(gammadot);
+        self
+    }
+
+    /// Timestep.
+    pub fn dt(mut self, dt: f64) -> Self {
+        self.dt = dt;
+        self
+    }
+
+    /// Integration scheme.
+    pub fn scheme(mut self, scheme: Scheme) -> Self {
+        self.scheme = scheme;
+        self
+    }
+
+    /// Neighbour-list skin.
+    pub fn skin(mut self, skin: f64) -> Self {
+        self.skin = skin;
+        self
+    }
+
+    /// Relax the initial packing with FIRE.
+    pub fn relax(mut self, params: Option<FireParams>) -> Self {
+        self.relax = params;
+        self
+    }
+
+    /// Mass of every disk (for packings).
+    pub fn mass(mut self, mass: f64) -> Self {
+        self.mass = mass;
+        self
+    }
+
+    /// Observe every `steps` steps.
+    pub fn sample_every_steps(mut self, steps: u64) -> Self {
+        self.steps_per_sample = steps.max(1);
+        self
+    }
+
+    /// Adds an observer.
+    pub fn observe(mut self, observer: impl Observer + 'static) -> Self {
+        self.observers.push(Box::new(observer));
+        self
+    }
+
+    /// Continue from a serialised [`State`] (a checkpoint) instead of a packing.
+    pub fn state(mut self, state: serde_json::Value) -> Self {
+        self.state = Some(state);
+        self
+    }
+
+    /// Validates the setup and builds the simulation.
+    pub fn build(self) -> Result<Simulation, Error> {
+        if !(self.dt.is_finite() && self.dt > 0.0) {
+            return Err(crate::config::ConfigError::out_of_range(
+                "integrator.dt",
+                self.dt,
+                "finite and > 0",
+            )
+            .into());
+        }
+        match self.shear_rate {
+            Some(rate) => self.finish(move |lx, ly| LeesEdwards::new(lx, ly, rate)),
+            None => self.finish(Periodic::new),
+        }
+    }
+
+    fn finish<B>(
+        self,
+        make_box: impl FnOnce(f64, f64) -> Result<B, rheodisk_boundary::BoundaryError>,
+    ) -> Result<Simulation, Error>
+    where
+        B: Boundary + Serialize + DeserializeOwned + 'static,
+    {
+        let mut relaxation = None;
+        let state: State<B> = if let Some(json) = self.state {
+            serde_json::from_value(json).map_err(|e| Error::Format {
+                path: "checkpoint".into(),
+                message: format!("state does not match this configuration: {e}"),
+            })?
+        } else {
+            let (mut particles, (lx, ly)) = match (self.particles, self.packing) {
+                (Some(given), _) => given,
+                (None, Some(packing)) => {
+                    packing.validate()?;
+                    let mut p = packing.generate();
+                    p.mass.iter_mut().for_each(|m| *m = self.mass);
+                    (p, packing.box_lengths())
+                }
+                (None, None) => {
+                    return Err(Error::Missing {
+                        what: "packing or particles",
+                    });
+                }
+            };
+            let boundary = make_box(lx, ly)?;
+            if let Some(params) = self.relax {
+                relaxation = Some(fire::minimise(
+                    &mut particles,
+                    &boundary,
+                    &self.potential,
+                    params,
+                )?);
+            }
+            State {
+                particles,
+                force: Vec::new(),
+                boundary,
+                step: 0,
+                time: 0.0,
+            }
+        };
+        let shear_rate = state.boundary.shear_rate();
+        let integrator = Integrator::new(
+            self.potential,
+            self.damping,
+            self.scheme,
+            self.dt,
+            self.skin,
+            state,
+        )?;
+        Ok(Simulation {
+            dynamics: Box::new(integrator),
+            observers: self.observers,
+            steps_per_sample: self.steps_per_sample,
+            shear_rate,
+            dt: self.dt,
+            relaxation,
+        })
+    }
+}
