@@ -153,11 +153,11 @@ pub struct RunSpec {
 impl Default for RunSpec {
     fn default() -> Self {
         Self {
-            strain: 6.0,
-            transient: 2.0,
+            strain: 20.0,
+            transient: 4.0,
             sample_every: 0.01,
-            blocks: 10,
-            checkpoint_every: 0.5,
+            blocks: 16,
+            checkpoint_every: 1.0,
         }
     }
 }

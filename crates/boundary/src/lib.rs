@@ -42,10 +42,13 @@ pub trait Boundary: Copy + Send + Sync + std::fmt::Debug {
     #[inline(always)]
     fn min_image(&self, mut dr: Vec2) -> Vec2 {
         let (lx, ly) = (self.lx(), self.ly());
-        let n = (dr.y / ly).round();
+        // Multiplying by the inverse (hoisted out of pair loops by the
+        // compiler) only decides which image is nearest; the separation
+        // itself is shifted by exact multiples of the box lengths.
+        let n = nearest_integer(dr.y * (1.0 / ly));
         dr.y -= n * ly;
         dr.x -= n * self.offset();
-        dr.x -= (dr.x / lx).round() * lx;
+        dr.x -= nearest_integer(dr.x * (1.0 / lx)) * lx;
         dr
     }
 
@@ -68,21 +71,47 @@ pub trait Boundary: Copy + Send + Sync + std::fmt::Debug {
     #[inline(always)]
     fn wrap(&self, r: &mut Vec2) {
         let (lx, ly) = (self.lx(), self.ly());
-        let n = (r.y / ly).floor();
+        let n = floor(r.y * (1.0 / ly));
         r.y -= n * ly;
         r.x -= n * self.offset();
-        r.x = r.x.rem_euclid(lx);
-        // rem_euclid and the subtraction can round to exactly the upper edge.
-        if r.x >= lx {
-            r.x -= lx;
-        }
-        if r.y >= ly {
-            r.y -= ly;
-        }
+        r.x -= floor(r.x * (1.0 / lx)) * lx;
+        // Round-off can leave a coordinate at exactly the upper edge or just
+        // below zero.
+        r.x = into_edge(r.x, lx);
+        r.y = into_edge(r.y, ly);
     }
 
     /// Advances the imposed strain by `gammadot dt`.
     fn advance(&mut self, dt: f64);
+}
+
+/// Nearest integer to `x` (ties to even), for `|x| < 2^51`: adding and
+/// removing `1.5 * 2^52` rounds in the floating-point unit, without the libm
+/// call that `f64::round` compiles to on baseline x86-64.
+#[inline(always)]
+pub fn nearest_integer(x: f64) -> f64 {
+    const SHIFT: f64 = 6_755_399_441_055_744.0;
+    (x + SHIFT) - SHIFT
+}
+
+/// `floor(x)` for `|x| < 2^63` through an integer truncation (NaN gives 0),
+/// without a libm call.
+#[inline(always)]
+pub fn floor(x: f64) -> f64 {
+    let t = x as i64 as f64;
+    if t > x { t - 1.0 } else { t }
+}
+
+/// Moves a coordinate already within one round-off of `[0, l)` into it.
+#[inline(always)]
+fn into_edge(mut c: f64, l: f64) -> f64 {
+    if c >= l {
+        c -= l;
+    }
+    if c < 0.0 {
+        c += l;
+    }
+    if c >= l { 0.0 } else { c }
 }
 
 /// An invalid box or driving parameter.
@@ -239,6 +268,18 @@ impl Boundary for LeesEdwards {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn fast_rounding_matches_std() {
+        for k in -4000..4000 {
+            let x = k as f64 * 0.37 + 0.001;
+            assert_eq!(nearest_integer(x), x.round(), "{x}");
+            assert_eq!(floor(x), x.floor(), "{x}");
+        }
+        assert_eq!(floor(-0.0), 0.0);
+        assert_eq!(floor(-1e-300), -1.0);
+        assert_eq!(nearest_integer(2.5), 2.0); // ties to even
+    }
 
     #[test]
     fn offset_stays_in_half_open_interval_and_wraps() {

@@ -157,6 +157,31 @@ where
     )
 }
 
+/// [`pair_forces`] without gathering the pair sums: the kernel as the
+/// integrator runs it on steps that are not observed (for benchmarks).
+pub fn pair_forces_unobserved<P, D, B>(
+    particles: &Particles,
+    nlist: &NeighbourList,
+    potential: &P,
+    damping: &D,
+    boundary: &B,
+    force: &mut [Vec2],
+) where
+    P: PairPotential,
+    D: PairDamping,
+    B: Boundary,
+{
+    pair_loop::<P, D, B, false, false>(
+        particles,
+        nlist,
+        potential,
+        damping,
+        boundary,
+        force,
+        &mut Vec::new(),
+    );
+}
+
 /// Applies the damping of the recorded pairs at velocities `vel`: adds the
 /// forces to `force` and, when `sums` is given, the dissipative virial and
 /// the dissipated power.

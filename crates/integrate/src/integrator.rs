@@ -49,7 +49,7 @@ pub struct StepInfo {
 }
 
 /// Relative residual at which the implicit damping solve stops.
-const SOLVE_TOLERANCE: f64 = 1e-12;
+const SOLVE_TOLERANCE: f64 = 1e-9;
 /// Iteration limit of the implicit damping solve.
 const SOLVE_MAX_ITERATIONS: usize = 200;
 
@@ -432,9 +432,10 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         })
     }
 
+    /// The error for a step (numbered from 1) that moved a particle too far.
     fn blow_up(&self, particle: usize, displacement: f64, limit: f64) -> IntegrateError {
         let strain = self.state.boundary.strain();
-        let step = self.state.step;
+        let step = self.state.step + 1;
         if !displacement.is_finite() {
             IntegrateError::NonFinite {
                 quantity: "velocity",

@@ -1,0 +1,121 @@
+//! Criterion benchmarks of the engine: the pair kernel, the neighbour-list
+//! build and the whole step, for N = 1e3, 1e4, 1e5 at phi = 0.82 and 0.90,
+//! u = 2e-4, gammadot = 1e-4, dt = 0.1. Inputs are seeded and prepared
+//! (FIRE relaxation, a short sheared warm-up) outside the timing.
+//!
+//! `cargo bench --bench engine`; `RHEODISK_BENCH_MAX_N=10000` skips N = 1e5.
+
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use rheodisk::integrate::forces::pair_forces_unobserved;
+use rheodisk::integrate::{Integrator, State, fire};
+use rheodisk::{
+    Boundary, FireParams, HarmonicAttractive, LeesEdwards, NeighbourList, OverlapDamping, Packing,
+    PairPotential, Scheme, Vec2,
+};
+use std::hint::black_box;
+
+type Engine = Integrator<HarmonicAttractive, OverlapDamping, LeesEdwards>;
+
+fn prepared(n: usize, phi: f64, scheme: Scheme) -> Engine {
+    let packing = Packing::bidisperse(n, 1.4).phi(phi).seed(7);
+    let mut particles = packing.generate();
+    let (lx, ly) = packing.box_lengths();
+    let boundary = LeesEdwards::new(lx, ly, 1e-4).unwrap();
+    let pot = HarmonicAttractive::new(2e-4).unwrap();
+    let params = FireParams {
+        force_tolerance: 1e-4,
+        max_steps: 500,
+        dt: 0.05,
+    };
+    fire::minimise(&mut particles, &boundary, &pot, params).unwrap();
+    let state = State {
+        particles,
+        force: Vec::new(),
+        boundary,
+        step: 0,
+        time: 0.0,
+    };
+    let mut engine =
+        Integrator::new(pot, OverlapDamping { b: 2.0 }, scheme, 0.1, 0.3, state).unwrap();
+    for _ in 0..200 {
+        engine.step(false).unwrap();
+    }
+    engine
+}
+
+fn sizes() -> Vec<usize> {
+    let max: usize = std::env::var("RHEODISK_BENCH_MAX_N")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(100_000);
+    [1_000, 10_000, 100_000]
+        .into_iter()
+        .filter(|&n| n <= max)
+        .collect()
+}
+
+fn bench(c: &mut Criterion) {
+    for phi in [0.82, 0.90] {
+        let mut kernel = c.benchmark_group(format!("pair_kernel/phi={phi}"));
+        for n in sizes() {
+            let engine = prepared(n, phi, Scheme::ImplicitDamping);
+            let s = engine.state();
+            let pairs = engine.neighbour_list().len() as u64;
+            let mut force = vec![Vec2::zeros(); n];
+            kernel.throughput(Throughput::Elements(pairs));
+            kernel.bench_function(BenchmarkId::from_parameter(n), |b| {
+                b.iter(|| {
+                    pair_forces_unobserved(
+                        &s.particles,
+                        engine.neighbour_list(),
+                        engine.potential(),
+                        engine.damping(),
+                        &s.boundary,
+                        &mut force,
+                    );
+                    black_box(&force);
+                })
+            });
+        }
+        kernel.finish();
+
+        let mut rebuild = c.benchmark_group(format!("neighbour_build/phi={phi}"));
+        for n in sizes() {
+            let engine = prepared(n, phi, Scheme::ImplicitDamping);
+            let s = engine.state();
+            let pot = *engine.potential();
+            let mut list = NeighbourList::new(pot.range(1.4), 0.3).unwrap();
+            rebuild.throughput(Throughput::Elements(n as u64));
+            rebuild.bench_function(BenchmarkId::from_parameter(n), |b| {
+                b.iter(|| {
+                    list.build(&s.particles.pos, &s.particles.diameter, &s.boundary, |d| {
+                        pot.range(d)
+                    })
+                    .unwrap();
+                    black_box(list.len());
+                })
+            });
+        }
+        rebuild.finish();
+
+        for scheme in [Scheme::ImplicitDamping, Scheme::VelocityVerlet] {
+            let mut step = c.benchmark_group(format!("step/{scheme:?}/phi={phi}"));
+            for n in sizes() {
+                let mut engine = prepared(n, phi, scheme);
+                step.throughput(Throughput::Elements(n as u64));
+                step.bench_function(BenchmarkId::from_parameter(n), |b| {
+                    b.iter(|| engine.step(false).unwrap());
+                });
+                black_box(engine.state().boundary.strain());
+            }
+            step.finish();
+        }
+    }
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(10).measurement_time(std::time::Duration::from_secs(3));
+    targets = bench
+}
+criterion_main!(benches);
