@@ -148,6 +148,9 @@ pub struct RunSpec {
     pub blocks: usize,
     /// Strain between checkpoints.
     pub checkpoint_every: f64,
+    /// Number of slabs in `y` for the local profiles of `v_x`, shear rate and
+    /// `z` (written to `profile.csv`, averaged over the window); `None`: off.
+    pub profile_slabs: Option<usize>,
 }
 
 impl Default for RunSpec {
@@ -158,6 +161,7 @@ impl Default for RunSpec {
             sample_every: 0.01,
             blocks: 16,
             checkpoint_every: 1.0,
+            profile_slabs: None,
         }
     }
 }
@@ -219,6 +223,15 @@ impl RunConfig {
             phi: self.system.phi,
             aspect: self.system.aspect,
             seed: self.seed,
+        }
+    }
+
+    /// Neighbour range of the coordination number as a multiple of `d_ij`:
+    /// the potential's range (`1 + 2u` for Eq. 1).
+    pub fn range_factor(&self) -> f64 {
+        match self.potential {
+            PotentialSpec::HarmonicAttractive { u, .. } => 1.0 + 2.0 * u,
+            PotentialSpec::Hertzian { .. } => 1.0,
         }
     }
 
@@ -328,6 +341,13 @@ impl RunConfig {
                     r.transient,
                     r.strain
                 ),
+            ));
+        }
+        if r.profile_slabs == Some(0) {
+            return Err(E::out_of_range(
+                "run.profile_slabs",
+                0.0,
+                "Some(k) with k >= 1, or None",
             ));
         }
         if let Some(f) = &self.relax {

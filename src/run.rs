@@ -5,13 +5,14 @@
 //! DIR/config.ron        resolved run file (seed and program version included)
 //! DIR/timeseries.csv    one row per sample (see `Sample::COLUMNS`)
 //! DIR/summary.json      steady-state means with block-average errors
+//! DIR/profile.csv       local profiles in y (when `run.profile_slabs` is set)
 //! DIR/checkpoint.json   exact state; `resume` continues bit for bit
 //! ```
 
 use crate::config::{DampingSpec, RunConfig};
 use crate::{Error, Simulation, SimulationBuilder};
 use rheodisk_integrate::{FullRangeDamping, NoDamping, OverlapDamping, PairDamping, StepInfo};
-use rheodisk_observe::{Estimate, Sample, Snapshot, block_average};
+use rheodisk_observe::{Estimate, Observer, Profile, Sample, Snapshot, block_average};
 use rheodisk_potential::{HarmonicAttractive, Hertzian, PairPotential, PotentialSpec};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -25,6 +26,8 @@ pub const TIMESERIES_FILE: &str = "timeseries.csv";
 pub const SUMMARY_FILE: &str = "summary.json";
 /// Checkpoint file.
 pub const CHECKPOINT_FILE: &str = "checkpoint.json";
+/// Profile file.
+pub const PROFILE_FILE: &str = "profile.csv";
 
 impl RunConfig {
     /// Validates the configuration and builds its simulation, from a fresh
@@ -77,6 +80,9 @@ pub struct Checkpoint {
     pub samples: Vec<Sample>,
     /// Wall time spent so far, seconds.
     pub wall_seconds: f64,
+    /// Local profiles accumulated so far over the window.
+    #[serde(default)]
+    pub profile: Option<Profile>,
 }
 
 /// The steady-state result of a run.
@@ -256,7 +262,11 @@ pub fn start(
     resolved.program_version = Some(crate::VERSION.to_owned());
     write_atomic(&dir.join(CONFIG_FILE), resolved.to_ron().as_bytes())?;
     let sim = resolved.simulation(None)?;
-    execute(resolved, sim, Vec::new(), 0.0, dir, progress)
+    let profile = resolved
+        .run
+        .profile_slabs
+        .map(|k| Profile::new(k, resolved.range_factor()));
+    execute(resolved, sim, Vec::new(), profile, 0.0, dir, progress)
 }
 
 /// Continues the run in `dir` from its checkpoint.
@@ -267,13 +277,22 @@ pub fn resume(dir: &Path, progress: &mut dyn FnMut(Progress)) -> Result<RunOutco
         message: e.to_string(),
     })?;
     let sim = cp.config.simulation(Some(cp.state))?;
-    execute(cp.config, sim, cp.samples, cp.wall_seconds, dir, progress)
+    execute(
+        cp.config,
+        sim,
+        cp.samples,
+        cp.profile,
+        cp.wall_seconds,
+        dir,
+        progress,
+    )
 }
 
 fn execute(
     config: RunConfig,
     mut sim: Simulation,
     mut samples: Vec<Sample>,
+    mut profile: Option<Profile>,
     wall_before: f64,
     dir: &Path,
     progress: &mut dyn FnMut(Progress),
@@ -284,12 +303,21 @@ fn execute(
     let samples_per_checkpoint =
         ((config.run.checkpoint_every / config.run.sample_every).round() as u64).max(1);
     let total_strain = total as f64 * config.shear_rate * config.integrator.dt;
-    let save = |sim: &Simulation, samples: &[Sample], wall: f64| -> Result<(), Error> {
+    let ly = sim.dynamics().snapshot().box_lengths.1;
+    let save = |sim: &Simulation,
+                samples: &[Sample],
+                profile: &Option<Profile>,
+                wall: f64|
+     -> Result<(), Error> {
+        if let Some(p) = profile {
+            write_atomic(&dir.join(PROFILE_FILE), p.to_csv(ly).as_bytes())?;
+        }
         let cp = Checkpoint {
             config: config.clone(),
             state: sim.dynamics().state_json(),
             samples: samples.to_vec(),
             wall_seconds: wall,
+            profile: profile.clone(),
         };
         write_atomic(
             &dir.join(CHECKPOINT_FILE),
@@ -302,8 +330,12 @@ fn execute(
     };
     while sim.dynamics().steps() < total {
         let chunk = (per_sample * samples_per_checkpoint).min(total - sim.dynamics().steps());
+        let transient = config.run.transient;
         let mut on_sample = |s: &Snapshot<'_>| {
             samples.push(Sample::from_snapshot(s));
+            if let Some(p) = profile.as_mut().filter(|_| s.strain >= transient - 1e-9) {
+                p.observe(s);
+            }
             progress(Progress {
                 step: s.step,
                 total_steps: total,
@@ -319,7 +351,12 @@ fn execute(
             )?;
             return Err(e);
         }
-        save(&sim, &samples, wall_before + clock.elapsed().as_secs_f64())?;
+        save(
+            &sim,
+            &samples,
+            &profile,
+            wall_before + clock.elapsed().as_secs_f64(),
+        )?;
     }
     let wall = wall_before + clock.elapsed().as_secs_f64();
     let summary = Summary::from_samples(

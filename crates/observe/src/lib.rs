@@ -9,9 +9,11 @@
 #![warn(missing_docs)]
 
 mod average;
+mod profile;
 mod sample;
 
 pub use average::{Estimate, block_average};
+pub use profile::{Profile, Slab};
 pub use sample::{Sample, Thermo};
 
 use rheodisk_integrate::{PairSums, Particles};
