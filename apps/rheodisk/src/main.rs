@@ -8,6 +8,7 @@ use rheodisk::run::{self, Progress, RunOutcome};
 use std::path::{Path, PathBuf};
 
 mod bench;
+mod fit;
 
 #[derive(Parser)]
 #[command(
@@ -41,6 +42,8 @@ enum Command {
     },
     /// Measure the cost of the real pipeline in ns per atom-step.
     Bench(bench::BenchArgs),
+    /// Fit a rheology model to a flow curve (CSV, summary.json files, run folders or a campaign table).
+    Fit(fit::FitArgs),
 }
 
 fn main() -> Result<()> {
@@ -82,6 +85,7 @@ fn main() -> Result<()> {
             report(&outcome);
         }
         Command::Bench(args) => bench::run(&args)?,
+        Command::Fit(args) => fit::run(&args)?,
     }
     Ok(())
 }
