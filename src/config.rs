@@ -259,6 +259,27 @@ impl RunConfig {
         2.0 / (12.0 * stiffness / self.system.mass).sqrt()
     }
 
+    /// Largest stable timestep of the explicit damping of
+    /// [`Scheme::VelocityVerlet`], `m / (4 b)`; `None` for the implicit
+    /// scheme (A-stable in the damping) or without damping.
+    ///
+    /// Damping from half-step velocities is stable while `dt beta < 2`, with
+    /// `beta` the largest eigenvalue of `M^-1 B`, `B` the damping matrix of the
+    /// contact network. Measured in sheared packings (N = 200, gammadot =
+    /// 1e-2; unstable shows as a dissipation 20-2000 times the power input
+    /// or a blow-up): stable up to `b dt / m` = 0.3 at phi 0.82, 0.35 at
+    /// 0.84, 0.32 at 1.0 and 0.30 at 1.2, unstable from 0.4, 0.4, 0.35 and
+    /// 0.32, i.e. `beta` up to 6.7 `b / m`; the bound `beta <= 8 b / m`
+    /// keeps a 20 % margin at phi = 1.2.
+    pub fn dt_limit_damping(&self) -> Option<f64> {
+        let b = match self.damping {
+            DampingSpec::Overlap { b } | DampingSpec::FullRange { b } => b,
+            DampingSpec::None => 0.0,
+        };
+        (self.integrator.scheme == Scheme::VelocityVerlet && b > 0.0)
+            .then(|| self.system.mass / (4.0 * b))
+    }
+
     /// Checks every field, naming the first bad one.
     pub fn validate(&self) -> Result<(), ConfigError> {
         use ConfigError as E;
@@ -307,6 +328,17 @@ impl RunConfig {
                 dt,
                 format!(
                     "0 < dt <= {limit:.4} (stability limit 2/omega_max of the stiffest contact)"
+                ),
+            ));
+        }
+        if let Some(limit) = self.dt_limit_damping()
+            && dt > limit
+        {
+            return Err(E::out_of_range(
+                "integrator.dt",
+                dt,
+                format!(
+                    "0 < dt <= {limit:.4} with scheme VelocityVerlet: m / (4 b), the stability limit of damping from half-step velocities (ImplicitDamping has none)"
                 ),
             ));
         }

@@ -280,6 +280,9 @@ impl<P: PairPotential + 'static, D: PairDamping + 'static> SimulationBuilder<P, 
     }
 
     /// Continue from a serialised [`State`] (a checkpoint) instead of a packing.
+    /// A [`shear_rate`](Self::shear_rate) that differs from the state's takes
+    /// over from the state's strain on (a rate step); the stored forces, whose
+    /// damping part depends on the rate, are then recomputed.
     pub fn state(mut self, state: serde_json::Value) -> Self {
         self.state = Some(state);
         self
@@ -296,24 +299,36 @@ impl<P: PairPotential + 'static, D: PairDamping + 'static> SimulationBuilder<P, 
             .into());
         }
         match self.shear_rate {
-            Some(rate) => self.finish(move |lx, ly| LeesEdwards::new(lx, ly, rate)),
-            None => self.finish(Periodic::new),
+            Some(rate) => {
+                self.finish(move |lx, ly, strain| LeesEdwards::at_strain(lx, ly, rate, strain))
+            }
+            None => self.finish(|lx, ly, _| Periodic::new(lx, ly)),
         }
     }
 
     fn finish<B>(
         self,
-        make_box: impl FnOnce(f64, f64) -> Result<B, rheodisk_boundary::BoundaryError>,
+        make_box: impl FnOnce(f64, f64, f64) -> Result<B, rheodisk_boundary::BoundaryError>,
     ) -> Result<Simulation, Error>
     where
         B: Boundary + Serialize + DeserializeOwned + 'static,
     {
         let mut relaxation = None;
         let state: State<B> = if let Some(json) = self.state {
-            serde_json::from_value(json).map_err(|e| Error::Format {
+            let mut state: State<B> = serde_json::from_value(json).map_err(|e| Error::Format {
                 path: "checkpoint".into(),
                 message: format!("state does not match this configuration: {e}"),
-            })?
+            })?;
+            let rate = state.boundary.shear_rate();
+            if self
+                .shear_rate
+                .is_some_and(|r| r.to_bits() != rate.to_bits())
+            {
+                let b = &state.boundary;
+                state.boundary = make_box(b.lx(), b.ly(), b.strain())?;
+                state.force.clear();
+            }
+            state
         } else {
             let (mut particles, (lx, ly)) = match (self.particles, self.packing) {
                 (Some(given), _) => given,
@@ -329,7 +344,7 @@ impl<P: PairPotential + 'static, D: PairDamping + 'static> SimulationBuilder<P, 
                     });
                 }
             };
-            let boundary = make_box(lx, ly)?;
+            let boundary = make_box(lx, ly, 0.0)?;
             if let Some(params) = self.relax {
                 relaxation = Some(fire::minimise(
                     &mut particles,

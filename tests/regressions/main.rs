@@ -1,0 +1,4 @@
+//! Regression tests, one file per bug: `issue_N_what_broke.rs`.
+
+mod issue_2_checkpoint_json_floats_inexact;
+mod issue_2_state_ignores_shear_rate;
