@@ -391,6 +391,22 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
             }
             iterations += 1;
         }
+        // The damping matrix annihilates uniform velocities, so the exact
+        // solution carries the momentum of the right-hand side, sum(rhs);
+        // CG meets that only to its tolerance, and the error would add up
+        // step after step. Restore it with a uniform shift: this makes the
+        // solve conserve momentum to round-off and only lowers the error
+        // in the energy norm.
+        let mut excess = Vec2::zeros();
+        let mut total_mass = 0.0;
+        for i in 0..n {
+            excess += s.rhs[i] - p.vel[i] * p.mass[i];
+            total_mass += p.mass[i];
+        }
+        let shift = excess / total_mass;
+        for c in p.vel.iter_mut() {
+            *c += shift;
+        }
         self.info.solver_iterations += iterations as u64;
         Ok(())
     }

@@ -252,3 +252,110 @@ impl NeighbourList {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+    use rand_xoshiro::Xoshiro256PlusPlus;
+    use rheodisk_boundary::LeesEdwards;
+
+    fn random_positions(n: usize, lx: f64, ly: f64, seed: u64) -> Vec<Vec2> {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        (0..n)
+            .map(|_| Vec2::new(rng.random::<f64>() * lx, rng.random::<f64>() * ly))
+            .collect()
+    }
+
+    #[test]
+    fn rejects_bad_skin() {
+        for skin in [0.0, -0.1, f64::NAN, f64::INFINITY] {
+            assert!(matches!(
+                NeighbourList::new(1.4, skin),
+                Err(NeighbourError::BadSkin { .. })
+            ));
+        }
+    }
+
+    /// `2 max|D| + |dg| r_list >= skin`, with the strain measured from the build.
+    #[test]
+    fn rebuild_threshold() {
+        let b = LeesEdwards::at_strain(20.0, 20.0, 0.1, 3.0).unwrap();
+        let mut nl = NeighbourList::new(1.5, 0.5).unwrap();
+        nl.build(&[Vec2::new(1.0, 1.0)], &[1.0], &b, |d| d).unwrap();
+        assert!(!nl.must_rebuild(0.0, 3.0));
+        assert!(!nl.must_rebuild(0.2499, 3.0));
+        assert!(nl.must_rebuild(0.25, 3.0));
+        // r_list = 2: a strain of 0.25 since the build uses up the skin,
+        // in either direction.
+        assert!(!nl.must_rebuild(0.0, 3.2499));
+        assert!(nl.must_rebuild(0.0, 3.25));
+        assert!(nl.must_rebuild(0.0, 2.75));
+        assert!(nl.must_rebuild(0.125, 3.125));
+        assert_eq!(nl.builds(), 1);
+    }
+
+    /// The binning puts every particle in the cell of its position, with
+    /// members ascending in each cell.
+    #[test]
+    fn binning() {
+        let (lx, ly) = (17.0, 11.0);
+        let pos = random_positions(500, lx, ly, 3);
+        let b = LeesEdwards::at_strain(lx, ly, 0.0, 0.4).unwrap();
+        let mut nl = NeighbourList::new(1.4, 0.3).unwrap();
+        let (ncx, ncy) = (10, 6);
+        nl.bin(&pos, &b, ncx, ncy);
+        assert_eq!(nl.cell_starts[ncx * ncy] as usize, pos.len());
+        let mut seen = vec![false; pos.len()];
+        for c in 0..ncx * ncy {
+            let members =
+                &nl.cell_members[nl.cell_starts[c] as usize..nl.cell_starts[c + 1] as usize];
+            assert!(
+                members.windows(2).all(|w| w[0] < w[1]),
+                "cell {c} not ascending"
+            );
+            for &i in members {
+                let p = pos[i as usize];
+                assert_eq!((p.x / lx * ncx as f64) as usize, c % ncx);
+                assert_eq!((p.y / ly * ncy as f64) as usize, c / ncx);
+                seen[i as usize] = true;
+            }
+        }
+        assert!(seen.iter().all(|&s| s));
+    }
+
+    /// The cell path against all pairs with the same minimum image, at
+    /// strains on both sides of the offset wrap; lists sorted, `j > i`.
+    #[test]
+    fn cell_path_equals_all_pairs() {
+        let (lx, ly) = (14.0, 12.0);
+        let pos = random_positions(300, lx, ly, 5);
+        let diam: Vec<f64> = (0..300)
+            .map(|i| if i % 3 == 0 { 1.4 } else { 1.0 })
+            .collect();
+        let cutoff = |d: f64| 1.01 * d;
+        for strain in [0.0, 0.4, 0.5 * lx / ly - 1e-12, 0.5 * lx / ly, -7.3, 31.0] {
+            let b = LeesEdwards::at_strain(lx, ly, 0.0, strain).unwrap();
+            let mut nl = NeighbourList::new(1.01 * 1.4, 0.35).unwrap();
+            nl.build(&pos, &diam, &b, cutoff).unwrap();
+            let rl = nl.list_range();
+            assert!(
+                lx / rl >= 3.0 && ly / rl >= 3.0,
+                "the cell path must be taken"
+            );
+            let mut want = Vec::new();
+            for i in 0..pos.len() {
+                for j in i + 1..pos.len() {
+                    let r = cutoff(0.5 * (diam[i] + diam[j])) + nl.skin();
+                    if b.min_image(pos[i] - pos[j]).norm() < r {
+                        want.push((i, j));
+                    }
+                }
+            }
+            let got: Vec<(usize, usize)> = nl.pairs().collect();
+            assert_eq!(got, want, "strain {strain}");
+            assert_eq!(nl.len(), want.len());
+            assert_eq!(nl.particles(), pos.len());
+        }
+    }
+}

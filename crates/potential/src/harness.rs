@@ -103,14 +103,24 @@ pub fn check_force_is_minus_gradient<P: PairPotential>(
     let plus = finite(pot, r + h, d_ij)?;
     let minus = finite(pot, r - h, d_ij)?;
     let numeric = -(plus.energy - minus.energy) / (2.0 * h);
-    // Truncation error ~ h^2 V''' (zero for piecewise quadratics) plus round-off
-    // ~ ulp(V) / h; scale both by the local force and stiffness.
+    // Truncation error h^2 V''' / 6 (zero for piecewise quadratics, large
+    // near a root-type kink such as Hertz's (1 - x)^(5/2) at contact):
+    // estimated from the same difference at step 2h, whose error is four
+    // times larger (Richardson), and allowed twice over.
+    let plus2 = finite(pot, r + 2.0 * h, d_ij)?;
+    let minus2 = finite(pot, r - 2.0 * h, d_ij)?;
+    let numeric2 = -(plus2.energy - minus2.energy) / (4.0 * h);
+    let truncation = (numeric2 - numeric).abs() / 3.0;
+    // Round-off ~ ulp(V) / h; scale both by the local force and stiffness.
     let energy_scale = here
         .energy
         .abs()
         .max(plus.energy.abs())
-        .max(minus.energy.abs());
+        .max(minus.energy.abs())
+        .max(plus2.energy.abs())
+        .max(minus2.energy.abs());
     let tolerance = 1e-6 * here.force.abs()
+        + 2.0 * truncation
         + 4.0 * f64::EPSILON * energy_scale / h
         + 1e-9 * pot.stiffness(d_ij) * h;
     if (here.force - numeric).abs() > tolerance {
@@ -242,5 +252,74 @@ fn finite<P: PairPotential>(pot: &P, r: f64, d_ij: f64) -> Result<crate::PairEva
             energy: e.energy,
             force: e.force,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Hertzian, PairEval};
+
+    /// Hertz's `(1 - x)^(5/2)` has an unbounded third derivative at contact:
+    /// the gradient check must allow for the truncation error there (it
+    /// once rejected the shipped Hertzian at `x = 0.9998`) ...
+    #[test]
+    fn hertzian_passes_close_to_contact() {
+        let p = Hertzian::new(1.0).unwrap();
+        for d in [1.0, 1.4] {
+            for k in [5.0, 8.0, 30.0, 200.0, 1e3, 1e4] {
+                let r = d * (1.0 - k * 1e-6);
+                assert!(
+                    check_force_is_minus_gradient(&p, r, d).is_ok(),
+                    "d {d} k {k}"
+                );
+            }
+        }
+    }
+
+    /// ... without swallowing a small error: a force 1e-4 too large close to
+    /// contact is still caught.
+    #[derive(Debug, Clone, Copy)]
+    struct SlightlyOff(Hertzian);
+
+    impl PairPotential for SlightlyOff {
+        fn range(&self, d_ij: f64) -> f64 {
+            self.0.range(d_ij)
+        }
+        fn eval(&self, r: f64, d_ij: f64) -> PairEval {
+            let e = self.0.eval(r, d_ij);
+            PairEval {
+                force: e.force * (1.0 + 1e-4),
+                ..e
+            }
+        }
+        fn stiffness(&self, d_ij: f64) -> f64 {
+            self.0.stiffness(d_ij)
+        }
+    }
+
+    #[test]
+    fn small_force_error_near_contact_is_caught() {
+        let p = SlightlyOff(Hertzian::new(1.0).unwrap());
+        for x in [0.9998, 0.99, 0.9] {
+            assert!(
+                matches!(
+                    check_force_is_minus_gradient(&p, x, 1.0),
+                    Err(HarnessFailure::ForceNotGradient { .. })
+                ),
+                "x = {x}"
+            );
+        }
+    }
+
+    /// Points within four steps of a declared kink are skipped, not failed.
+    #[test]
+    fn skips_next_to_kinks() {
+        let p = Hertzian::new(1.0).unwrap();
+        assert_eq!(
+            check_force_is_minus_gradient(&p, 1.0 - 1e-6, 1.0),
+            Ok(false)
+        );
+        assert_eq!(check_force_is_minus_gradient(&p, 0.8, 1.0), Ok(true));
     }
 }
