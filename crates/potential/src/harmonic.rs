@@ -19,10 +19,14 @@ use crate::{PairEval, PairPotential, PotentialError, PotentialSpec};
 /// ```
 /// use rheodisk_potential::{HarmonicAttractive, PairPotential};
 /// let p = HarmonicAttractive::new(0.01).unwrap();
-/// // Deepest point of the well, x = 1 + u: V = -eps u^2, force zero.
-/// let e = p.eval(1.01, 1.0);
-/// assert!((e.energy + 1e-4).abs() < 1e-15);
+/// // Bottom of the well, contact x = 1: V = -2 eps u^2, force zero.
+/// let e = p.eval(1.0, 1.0);
+/// assert!((e.energy + 2e-4).abs() < 1e-15);
 /// assert!(e.force.abs() < 1e-15);
+/// // Strongest attraction at x = 1 + u: V = -eps u^2, force -2 eps u / d.
+/// let e = p.eval(1.01, 1.0);
+/// assert!((e.energy + 1e-4).abs() < 1e-12);
+/// assert!((e.force + 0.02).abs() < 1e-12);
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HarmonicAttractive {
