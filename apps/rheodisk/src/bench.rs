@@ -28,9 +28,13 @@ pub struct BenchArgs {
     /// Untimed shearing steps before the timing.
     #[arg(long, default_value_t = 1000)]
     warmup: u64,
-    /// Worker threads (0: all cores).
+    /// Worker threads (0: all cores). The run happens inside a rayon pool of
+    /// this size; results are the same bits for every thread count.
     #[arg(long, default_value_t = 1)]
     threads: usize,
+    /// Neighbour-list skin.
+    #[arg(long, default_value_t = 0.3)]
+    skin: f64,
     /// Damping scheme: implicit (default) or verlet.
     #[arg(long, default_value = "implicit")]
     scheme: String,
@@ -40,6 +44,20 @@ pub struct BenchArgs {
 }
 
 pub fn run(a: &BenchArgs) -> Result<()> {
+    let threads = if a.threads == 0 {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    } else {
+        a.threads
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()?;
+    pool.install(|| measure(a, threads))
+}
+
+fn measure(a: &BenchArgs, threads: usize) -> Result<()> {
     let scheme = match a.scheme.as_str() {
         "implicit" => Scheme::ImplicitDamping,
         "verlet" => Scheme::VelocityVerlet,
@@ -52,6 +70,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
         .shear_rate(a.gammadot)
         .dt(a.dt)
         .scheme(scheme)
+        .skin(a.skin)
         .relax(Some(rheodisk::FireParams {
             force_tolerance: 1e-4,
             max_steps: 2000,
@@ -69,14 +88,15 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     let rebuilds = (after.rebuilds - before.rebuilds) as f64 * 1000.0 / a.steps as f64;
     let iters = (after.solver_iterations - before.solver_iterations) as f64 / a.steps as f64;
     println!(
-        "rheodisk bench: N={} phi={} u={} gammadot={} dt={} scheme={} threads={} steps={}: {:.1} ns/atom-step, {:.0} steps/s, {:.2} rebuilds/1000 steps, {:.1} solver iterations/step, peak RSS {} ({:.0} B/particle), {}",
+        "rheodisk bench: N={} phi={} u={} gammadot={} dt={} scheme={} skin={} threads={} steps={}: {:.1} ns/atom-step, {:.0} steps/s, {:.2} rebuilds/1000 steps, {:.2} solver iterations/step, peak RSS {} ({:.0} B/particle), {}",
         a.n,
         a.phi,
         a.u,
         a.gammadot,
         a.dt,
         a.scheme,
-        a.threads,
+        a.skin,
+        threads,
         a.steps,
         ns,
         a.steps as f64 / secs,
