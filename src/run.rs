@@ -83,6 +83,10 @@ pub struct Checkpoint {
     /// Local profiles accumulated so far over the window.
     #[serde(default)]
     pub profile: Option<Profile>,
+    /// Box strain of the state the run started from ([`start_from_state`]);
+    /// sample strains and the averaging window are measured from it.
+    #[serde(default)]
+    pub strain_origin: f64,
 }
 
 /// The steady-state result of a run.
@@ -253,6 +257,15 @@ pub fn start(
     dir: &Path,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<RunOutcome, Error> {
+    let resolved = prepare(config, dir)?;
+    let sim = resolved.simulation(None)?;
+    let profile = fresh_profile(&resolved);
+    execute(resolved, sim, Vec::new(), profile, 0.0, 0.0, dir, progress)
+}
+
+/// Validates `config`, creates `dir` and writes the resolved run file
+/// (stamped with the program version) into it.
+fn prepare(config: &RunConfig, dir: &Path) -> Result<RunConfig, Error> {
     config.validate()?;
     std::fs::create_dir_all(dir).map_err(|source| Error::Io {
         path: dir.to_owned(),
@@ -261,12 +274,62 @@ pub fn start(
     let mut resolved = config.clone();
     resolved.program_version = Some(crate::VERSION.to_owned());
     write_atomic(&dir.join(CONFIG_FILE), resolved.to_ron().as_bytes())?;
-    let sim = resolved.simulation(None)?;
-    let profile = resolved
+    Ok(resolved)
+}
+
+/// The empty local profile a run accumulates, if it asks for one.
+fn fresh_profile(config: &RunConfig) -> Option<Profile> {
+    config
         .run
         .profile_slabs
-        .map(|k| Profile::new(k, resolved.range_factor()));
-    execute(resolved, sim, Vec::new(), profile, 0.0, dir, progress)
+        .map(|k| Profile::new(k, config.range_factor()))
+}
+
+/// Starts a run of `config` in `dir` from a serialised state (for example the
+/// `state` of another run's [`Checkpoint`]: a rate sweep continues from the
+/// previous rate's final configuration) instead of a fresh packing.
+///
+/// The state's positions, velocities and box strain are kept (the strain
+/// fixes the Lees-Edwards offset); its step and time start again at zero, and
+/// the run's strains (samples, `run.transient`, `run.strain`, the summary's
+/// window) are measured from the state's strain. A rate that differs from
+/// the state's takes over at once (see [`SimulationBuilder::state`]). The
+/// state's box and disks must match `config.system`'s.
+pub fn start_from_state(
+    config: &RunConfig,
+    dir: &Path,
+    mut state: serde_json::Value,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<RunOutcome, Error> {
+    config.validate()?;
+    for (key, zero) in [
+        ("step", serde_json::json!(0)),
+        ("time", serde_json::json!(0.0)),
+    ] {
+        match state.get_mut(key) {
+            Some(v) => *v = zero,
+            None => {
+                return Err(Error::Format {
+                    path: dir.to_owned(),
+                    message: format!("the initial state has no `{key}`"),
+                });
+            }
+        }
+    }
+    let resolved = prepare(config, dir)?;
+    let sim = resolved.simulation(Some(state))?;
+    let origin = sim.dynamics().strain();
+    let profile = fresh_profile(&resolved);
+    execute(
+        resolved,
+        sim,
+        Vec::new(),
+        profile,
+        0.0,
+        origin,
+        dir,
+        progress,
+    )
 }
 
 /// Continues the run in `dir` from its checkpoint.
@@ -283,17 +346,20 @@ pub fn resume(dir: &Path, progress: &mut dyn FnMut(Progress)) -> Result<RunOutco
         cp.samples,
         cp.profile,
         cp.wall_seconds,
+        cp.strain_origin,
         dir,
         progress,
     )
 }
 
+#[allow(clippy::too_many_arguments)]
 fn execute(
     config: RunConfig,
     mut sim: Simulation,
     mut samples: Vec<Sample>,
     mut profile: Option<Profile>,
     wall_before: f64,
+    strain_origin: f64,
     dir: &Path,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<RunOutcome, Error> {
@@ -318,6 +384,7 @@ fn execute(
             samples: samples.to_vec(),
             wall_seconds: wall,
             profile: profile.clone(),
+            strain_origin,
         };
         write_atomic(
             &dir.join(CHECKPOINT_FILE),
@@ -332,14 +399,17 @@ fn execute(
         let chunk = (per_sample * samples_per_checkpoint).min(total - sim.dynamics().steps());
         let transient = config.run.transient;
         let mut on_sample = |s: &Snapshot<'_>| {
-            samples.push(Sample::from_snapshot(s));
-            if let Some(p) = profile.as_mut().filter(|_| s.strain >= transient - 1e-9) {
+            let mut sample = Sample::from_snapshot(s);
+            sample.strain -= strain_origin;
+            samples.push(sample);
+            let strain = sample.strain;
+            if let Some(p) = profile.as_mut().filter(|_| strain >= transient - 1e-9) {
                 p.observe(s);
             }
             progress(Progress {
                 step: s.step,
                 total_steps: total,
-                strain: s.strain,
+                strain,
                 total_strain,
             });
         };

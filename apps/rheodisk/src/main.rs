@@ -8,7 +8,9 @@ use rheodisk::run::{self, Progress, RunOutcome};
 use std::path::{Path, PathBuf};
 
 mod bench;
+mod figures;
 mod fit;
+mod sweep;
 
 #[derive(Parser)]
 #[command(
@@ -42,6 +44,12 @@ enum Command {
     },
     /// Measure the cost of the real pipeline in ns per atom-step.
     Bench(bench::BenchArgs),
+    /// Run a campaign: a grid of state points, rate sweeps from high to low rate.
+    Sweep(sweep::SweepArgs),
+    /// Run some state points of a campaign folder (what row's workflow calls).
+    SweepPoint(sweep::SweepPointArgs),
+    /// Draw the study's figures (PNG, SVG) and fits.json from a campaign table.
+    Figures(figures::FiguresArgs),
     /// Fit a rheology model to a flow curve (CSV, summary.json files, run folders or a campaign table).
     Fit(fit::FitArgs),
 }
@@ -85,6 +93,9 @@ fn main() -> Result<()> {
             report(&outcome);
         }
         Command::Bench(args) => bench::run(&args)?,
+        Command::Sweep(args) => sweep::run(&args)?,
+        Command::SweepPoint(args) => sweep::run_point(&args)?,
+        Command::Figures(args) => figures::run(&args)?,
         Command::Fit(args) => fit::run(&args)?,
     }
     Ok(())

@@ -1,0 +1,328 @@
+//! `rheodisk sweep` (a whole campaign) and `rheodisk sweep-point` (some of
+//! its state points: what row's workflow action runs).
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use rheodisk::run::Progress;
+use rheodisk_campaign::sweep::{self, Monitor};
+use rheodisk_campaign::table::TABLE_FILE;
+use rheodisk_campaign::{Campaign, Plan, PlannedPoint, Start, SweepReport, TableRow, presets};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// Seconds per atom-step assumed for the cost estimate of `--plan`
+/// (the engine's 60-160 ns on one core at N = 1000).
+const SECONDS_PER_ATOM_STEP: f64 = 110e-9;
+
+/// Options of `rheodisk sweep`.
+#[derive(Args, Debug)]
+pub struct SweepArgs {
+    /// The campaign: a preset (paper-quick, paper-full), a campaign RON file,
+    /// or a campaign folder to continue.
+    pub campaign: String,
+    /// Campaign folder (default: campaigns/<name>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Chains run at once, one core each (default: the campaign's `jobs`).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Write the campaign folder (workspace, workflow.toml for row, empty
+    /// table) and run nothing.
+    #[arg(long)]
+    pub prepare_only: bool,
+    /// Rebuild table.csv from the finished points and run nothing.
+    #[arg(long, conflicts_with = "prepare_only")]
+    pub collect: bool,
+    /// Print the plan (chains, points, estimated cost) and exit.
+    #[arg(long, conflicts_with_all = ["prepare_only", "collect"])]
+    pub plan: bool,
+    /// No progress display.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Options of `rheodisk sweep-point`.
+#[derive(Args, Debug)]
+pub struct SweepPointArgs {
+    /// State points: their ids (directory names under workspace/) or paths.
+    /// They run chain by chain, rates from high to low.
+    #[arg(required = true)]
+    pub points: Vec<String>,
+    /// The campaign folder (with campaign.ron and workspace/).
+    #[arg(long, default_value = ".")]
+    pub campaign: PathBuf,
+    /// No progress display.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// `rheodisk sweep`.
+pub fn run(args: &SweepArgs) -> Result<()> {
+    let (plan, dir) = resolve(args)?;
+    if args.plan {
+        print_plan(&plan, &dir);
+        return Ok(());
+    }
+    if args.collect {
+        let rows = sweep::collect(&plan, &dir)?;
+        println!(
+            "{}: {} of {} points finished",
+            dir.join(TABLE_FILE).display(),
+            rows.len(),
+            plan.points().count()
+        );
+        return Ok(());
+    }
+    if args.prepare_only {
+        sweep::prepare(&plan, &dir)?;
+        println!(
+            "campaign folder {} prepared: {} state points in {} chains; run them with \
+             `rheodisk sweep {}` or with row (`cd {} && row submit`)",
+            dir.display(),
+            plan.points().count(),
+            plan.chains.len(),
+            dir.display(),
+            dir.display()
+        );
+        return Ok(());
+    }
+    let jobs = args.jobs.unwrap_or(plan.campaign.jobs).max(1);
+    eprintln!(
+        "campaign {}: {} state points in {} chains, {} at once, in {}",
+        plan.campaign.name,
+        plan.points().count(),
+        plan.chains.len(),
+        jobs,
+        dir.display()
+    );
+    let monitor = CampaignBar::new(args.quiet);
+    let outcome = sweep::sweep(&plan, &dir, jobs, &monitor);
+    monitor.finish();
+    let report = outcome.with_context(|| {
+        format!(
+            "sweeping {} (finished points are kept; rerun to continue)",
+            dir.display()
+        )
+    })?;
+    print_report(&report, &dir);
+    Ok(())
+}
+
+/// `rheodisk sweep-point`.
+pub fn run_point(args: &SweepPointArgs) -> Result<()> {
+    let dir = &args.campaign;
+    let plan = sweep::open(dir).with_context(|| {
+        format!(
+            "reading the campaign of {} (run `rheodisk sweep-point` in a campaign folder, or pass --campaign)",
+            dir.display()
+        )
+    })?;
+    let monitor = CampaignBar::new(args.quiet);
+    let outcome = sweep::sweep_points(&plan, dir, &args.points, &monitor);
+    monitor.finish();
+    let report = outcome.with_context(|| format!("in campaign {}", dir.display()))?;
+    print_report(&report, dir);
+    Ok(())
+}
+
+fn resolve(args: &SweepArgs) -> Result<(Plan, PathBuf)> {
+    let path = Path::new(&args.campaign);
+    if path.is_dir() {
+        let plan = sweep::open(path)
+            .with_context(|| format!("reading the campaign folder {}", path.display()))?;
+        if let Some(out) = &args.out
+            && out != path
+        {
+            bail!(
+                "{} is a campaign folder; it runs in place (drop --out {})",
+                path.display(),
+                out.display()
+            );
+        }
+        return Ok((plan, path.to_owned()));
+    }
+    let campaign = if path.is_file() {
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        Campaign::from_ron(&text).with_context(|| format!("in {}", path.display()))?
+    } else if let Some(text) = presets::preset_text(&args.campaign) {
+        Campaign::from_ron(text).with_context(|| format!("in preset {}", args.campaign))?
+    } else {
+        let known: Vec<&str> = presets::PRESETS.iter().map(|(n, _)| *n).collect();
+        bail!(
+            "{} is neither a campaign file, a campaign folder nor a preset; presets are {}",
+            args.campaign,
+            known.join(", ")
+        );
+    };
+    let plan = Plan::new(&campaign).with_context(|| format!("in campaign {}", args.campaign))?;
+    let dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("campaigns").join(&campaign.name));
+    Ok((plan, dir))
+}
+
+fn print_plan(plan: &Plan, dir: &Path) {
+    let c = &plan.campaign;
+    println!("campaign {}: {}", c.name, c.description);
+    println!("folder {}", dir.display());
+    for chain in &plan.chains {
+        let rates: Vec<String> = chain
+            .points
+            .iter()
+            .map(|p| format!("{:e}", p.point.gammadot))
+            .collect();
+        let done = chain
+            .points
+            .iter()
+            .filter(|p| sweep::is_finished(dir, &p.id))
+            .count();
+        println!(
+            "  {:<32} rates {} ({} of {} done), {:.2e} atom-steps",
+            chain.id,
+            rates.join(" "),
+            done,
+            chain.points.len(),
+            chain.work()
+        );
+    }
+    let cpu = plan.work() * SECONDS_PER_ATOM_STEP;
+    println!(
+        "{} points in {} chains, {:.3e} atom-steps: about {:.1} core-hours at {:.0} ns per atom-step \
+         ({:.0} minutes with --jobs {})",
+        plan.points().count(),
+        plan.chains.len(),
+        plan.work(),
+        cpu / 3600.0,
+        SECONDS_PER_ATOM_STEP * 1e9,
+        cpu / 60.0 / c.jobs as f64,
+        c.jobs
+    );
+}
+
+fn print_report(report: &SweepReport, dir: &Path) {
+    println!(
+        "{} of {} state points run: {} from a fresh packing, {} from the previous rate's final \
+         state (saving {:.3} strain units of transient), {} resumed from checkpoints; {} were already done",
+        report.ran(),
+        report.total,
+        report.fresh,
+        report.chained,
+        report.transient_saved,
+        report.resumed,
+        report.skipped
+    );
+    if report.pending > 0 {
+        println!("{} points still to run", report.pending);
+    }
+    println!("table: {}", dir.join(TABLE_FILE).display());
+}
+
+/// One progress bar for the whole campaign: work done (atom-steps) of the
+/// pending points, points done of total, ETA.
+struct CampaignBar {
+    bar: Option<ProgressBar>,
+    state: Mutex<BarState>,
+}
+
+#[derive(Default)]
+struct BarState {
+    done_work: f64,
+    running: HashMap<String, f64>,
+    done_points: usize,
+    total_points: usize,
+    skipped: usize,
+}
+
+impl CampaignBar {
+    fn new(quiet: bool) -> Self {
+        Self {
+            bar: (!quiet).then(|| {
+                let b = ProgressBar::new(1);
+                b.set_style(
+                    ProgressStyle::with_template(
+                        "campaign [{bar:30}] {msg} | {elapsed_precise} elapsed, ETA {eta_precise}",
+                    )
+                    .expect("valid template")
+                    .progress_chars("=> "),
+                );
+                b
+            }),
+            state: Mutex::new(BarState::default()),
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+
+    fn update(&self, s: &BarState) {
+        if let Some(b) = &self.bar {
+            let work = s.done_work + s.running.values().sum::<f64>();
+            b.set_position(work as u64);
+            b.set_message(format!(
+                "points {}/{} ({} running)",
+                s.done_points + s.skipped,
+                s.total_points,
+                s.running.len()
+            ));
+        }
+    }
+
+    fn say(&self, line: String) {
+        match &self.bar {
+            Some(b) if !b.is_hidden() => b.println(line),
+            Some(_) => eprintln!("{line}"),
+            None => {}
+        }
+    }
+}
+
+impl Monitor for CampaignBar {
+    fn planned(&self, plan: &Plan, pending: &[&PlannedPoint]) {
+        let mut s = self.state.lock().expect("not poisoned");
+        s.total_points = plan.points().count();
+        s.skipped = s.total_points - pending.len();
+        if let Some(b) = &self.bar {
+            let work: f64 = pending.iter().map(|p| p.work()).sum();
+            b.set_length((work as u64).max(1));
+        }
+        self.update(&s);
+    }
+
+    fn point_started(&self, point: &PlannedPoint, start: &Start) {
+        let how = match start {
+            Start::Fresh => "from a fresh packing".to_owned(),
+            Start::FromPrevious(p) => format!("from the final state of {p}"),
+            Start::Resume => "resuming from its checkpoint".to_owned(),
+        };
+        self.say(format!("start {} {how}", point.id));
+        let mut s = self.state.lock().expect("not poisoned");
+        s.running.insert(point.id.clone(), 0.0);
+        self.update(&s);
+    }
+
+    fn point_progress(&self, point: &PlannedPoint, p: Progress) {
+        let mut s = self.state.lock().expect("not poisoned");
+        let fraction = p.step as f64 / p.total_steps.max(1) as f64;
+        s.running.insert(point.id.clone(), fraction * point.work());
+        self.update(&s);
+    }
+
+    fn point_finished(&self, point: &PlannedPoint, row: &TableRow) {
+        self.say(format!(
+            "done  {}: sigma = {:.4e} +- {:.1e}, z = {:.3}, {:.1} s",
+            point.id, row.sigma, row.sigma_err, row.z, row.wall_seconds
+        ));
+        let mut s = self.state.lock().expect("not poisoned");
+        s.running.remove(&point.id);
+        s.done_work += point.work();
+        s.done_points += 1;
+        self.update(&s);
+    }
+}
