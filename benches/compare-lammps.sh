@@ -49,7 +49,7 @@ lammps_ns=$(python3 -c 'import json,sys; print("%.1f" % json.loads(sys.argv[1])[
 echo "$lammps_json"
 
 echo "== rheodisk: same state point, threads=$threads, scheme=$scheme"
-cargo build --release --quiet --bin rheodisk --manifest-path "$root/Cargo.toml"
+cargo build --release --quiet -p rheodisk-cli --bin rheodisk --manifest-path "$root/Cargo.toml"
 rheodisk_line=$("$root/target/release/rheodisk" bench --n "$n" --phi "$phi" --u "$u" \
   --gammadot "$gammadot" --dt "$dt" --steps "$steps" --warmup "$warmup" --threads "$threads" \
   --scheme "$scheme")
