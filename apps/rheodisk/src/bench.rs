@@ -28,8 +28,8 @@ pub struct BenchArgs {
     /// Untimed shearing steps before the timing.
     #[arg(long, default_value_t = 1000)]
     warmup: u64,
-    /// Worker threads (0: all cores). The run happens inside a rayon pool of
-    /// this size; results are the same bits for every thread count.
+    /// Worker threads (0: all cores): the size of the rayon pool the run
+    /// happens in. No kernel of the step is parallel yet (ARCHITECTURE.md).
     #[arg(long, default_value_t = 1)]
     threads: usize,
     /// Neighbour-list skin.

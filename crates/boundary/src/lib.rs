@@ -71,10 +71,10 @@ pub trait Boundary: Copy + Send + Sync + std::fmt::Debug {
     #[inline(always)]
     fn wrap(&self, r: &mut Vec2) {
         let (lx, ly) = (self.lx(), self.ly());
-        let n = floor(r.y * (1.0 / ly));
+        let n = floor_select(r.y * (1.0 / ly));
         r.y -= n * ly;
         r.x -= n * self.offset();
-        r.x -= floor(r.x * (1.0 / lx)) * lx;
+        r.x -= floor_select(r.x * (1.0 / lx)) * lx;
         // Round-off can leave a coordinate at exactly the upper edge or just
         // below zero.
         r.x = into_edge(r.x, lx);
@@ -100,6 +100,15 @@ pub fn nearest_integer(x: f64) -> f64 {
 pub fn floor(x: f64) -> f64 {
     let t = x as i64 as f64;
     if t > x { t - 1.0 } else { t }
+}
+
+/// `floor(x)` for `|x| < 2^51` from [`nearest_integer`] and a select: the
+/// same value as [`floor`], in arithmetic that vectorises (no conversion to
+/// an integer). NaN stays NaN.
+#[inline(always)]
+fn floor_select(x: f64) -> f64 {
+    let n = nearest_integer(x);
+    if n > x { n - 1.0 } else { n }
 }
 
 /// Moves a coordinate already within one round-off of `[0, l)` into it.
@@ -279,6 +288,19 @@ mod tests {
         assert_eq!(floor(-0.0), 0.0);
         assert_eq!(floor(-1e-300), -1.0);
         assert_eq!(nearest_integer(2.5), 2.0); // ties to even
+    }
+
+    #[test]
+    fn select_floor_matches_std_including_integers_and_ties() {
+        for k in -4000..4000 {
+            let x = k as f64 * 0.37 + 0.001;
+            assert_eq!(floor_select(x), x.floor(), "{x}");
+            let half = k as f64 * 0.5; // integers and exact ties
+            assert_eq!(floor_select(half), half.floor(), "{half}");
+        }
+        assert_eq!(floor_select(-1e-300), -1.0);
+        assert_eq!(floor_select(1e-300), 0.0);
+        assert!(floor_select(f64::NAN).is_nan());
     }
 
     #[test]

@@ -29,43 +29,27 @@ pub struct PairSums {
 
 impl PairSums {
     #[inline(always)]
-    fn add_virial(w: &mut [f64; 3], r: Vec2, f: Vec2) {
+    pub(crate) fn add_virial(w: &mut [f64; 3], r: Vec2, f: Vec2) {
         w[0] += r.x * f.x;
         w[1] += r.y * f.y;
         w[2] += r.x * f.y;
     }
 }
 
-/// A damped pair as recorded for the implicit damping solve.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct DampedPair {
-    pub i: u32,
-    pub j: u32,
-    /// Unit vector `r_hat` from `j'` to `i`.
-    pub n: Vec2,
-    /// Distance.
-    pub r: f64,
-    /// Damping coefficient.
-    pub b: f64,
-    /// Streaming part of the normal relative velocity, `gammadot dy n_x`.
-    pub stream: f64,
-}
-
 /// Forces on all particles from the pair potential and the pair damping,
 /// written into `force` (overwritten). Returns the pair sums when `OBSERVE`.
 ///
-/// With `COLLECT`, the damping force is not applied; instead every damped pair
-/// is appended to `damped` for an implicit solve.
-#[allow(clippy::too_many_arguments)]
+/// The plain loop, kept as the slow twin of the integrator's blocked kernel
+/// (`kernel::pair_pass`): it skips pairs beyond their range instead of
+/// masking them.
 #[inline(never)]
-pub(crate) fn pair_loop<P, D, B, const OBSERVE: bool, const COLLECT: bool>(
+fn pair_loop<P, D, B, const OBSERVE: bool>(
     particles: &Particles,
     nlist: &NeighbourList,
     potential: &P,
     damping: &D,
     boundary: &B,
     force: &mut [Vec2],
-    damped: &mut Vec<DampedPair>,
 ) -> PairSums
 where
     P: PairPotential,
@@ -77,7 +61,6 @@ where
     let diam = &particles.diameter;
     let mut sums = PairSums::default();
     force.iter_mut().for_each(|f| *f = Vec2::zeros());
-    damped.clear();
     for i in 0..pos.len() {
         let (pi, ci, di) = (pos[i], vel[i], diam[i]);
         let mut fi = Vec2::zeros();
@@ -95,26 +78,12 @@ where
             let e = potential.eval(r, d_ij);
             let fc = n * e.force;
             let b = damping.coefficient(r, d_ij, range);
-            let mut f = fc;
-            if COLLECT {
-                if b > 0.0 {
-                    damped.push(DampedPair {
-                        i: i as u32,
-                        j: j as u32,
-                        n,
-                        r,
-                        b,
-                        stream: boundary.relative_streaming_velocity(dr).dot(&n),
-                    });
-                }
-            } else {
-                let w = (ci - vel[j] + boundary.relative_streaming_velocity(dr)).dot(&n);
-                let fd = n * (-b * w);
-                f += fd;
-                if OBSERVE {
-                    PairSums::add_virial(&mut sums.virial_dissipative, dr, fd);
-                    sums.dissipation += b * w * w;
-                }
+            let w = (ci - vel[j] + boundary.relative_streaming_velocity(dr)).dot(&n);
+            let fd = n * (-b * w);
+            let f = fc + fd;
+            if OBSERVE {
+                PairSums::add_virial(&mut sums.virial_dissipative, dr, fd);
+                sums.dissipation += b * w * w;
             }
             fi += f;
             force[j] -= f;
@@ -132,7 +101,8 @@ where
 
 /// Forces from the potential and the damping at the current positions and
 /// peculiar velocities, into `force`. The slow-path entry point for tests,
-/// minimisers and observers; the integrator calls the same kernel.
+/// minimisers and observers: the plain loop. The integrator runs the blocked
+/// kernel of the same arithmetic.
 pub fn pair_forces<P, D, B>(
     particles: &Particles,
     nlist: &NeighbourList,
@@ -146,15 +116,7 @@ where
     D: PairDamping,
     B: Boundary,
 {
-    pair_loop::<P, D, B, true, false>(
-        particles,
-        nlist,
-        potential,
-        damping,
-        boundary,
-        force,
-        &mut Vec::new(),
-    )
+    pair_loop::<P, D, B, true>(particles, nlist, potential, damping, boundary, force)
 }
 
 /// [`pair_forces`] without gathering the pair sums: the kernel as the
@@ -171,38 +133,5 @@ pub fn pair_forces_unobserved<P, D, B>(
     D: PairDamping,
     B: Boundary,
 {
-    pair_loop::<P, D, B, false, false>(
-        particles,
-        nlist,
-        potential,
-        damping,
-        boundary,
-        force,
-        &mut Vec::new(),
-    );
-}
-
-/// Applies the damping of the recorded pairs at velocities `vel`: adds the
-/// forces to `force` and, when `sums` is given, the dissipative virial and
-/// the dissipated power.
-pub(crate) fn apply_damping(
-    damped: &[DampedPair],
-    vel: &[Vec2],
-    force: &mut [Vec2],
-    sums: Option<&mut PairSums>,
-) {
-    let mut local = PairSums::default();
-    for p in damped {
-        let (i, j) = (p.i as usize, p.j as usize);
-        let w = (vel[i] - vel[j]).dot(&p.n) + p.stream;
-        let fd = p.n * (-p.b * w);
-        force[i] += fd;
-        force[j] -= fd;
-        PairSums::add_virial(&mut local.virial_dissipative, p.n * p.r, fd);
-        local.dissipation += p.b * w * w;
-    }
-    if let Some(s) = sums {
-        s.virial_dissipative = local.virial_dissipative;
-        s.dissipation = local.dissipation;
-    }
+    pair_loop::<P, D, B, false>(particles, nlist, potential, damping, boundary, force);
 }

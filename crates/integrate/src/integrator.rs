@@ -1,6 +1,7 @@
 //! Time stepping: velocity Verlet under Lees-Edwards shear.
 
-use crate::forces::{DampedPair, PairSums, apply_damping, pair_loop};
+use crate::forces::PairSums;
+use crate::kernel::{self, Record, Scratch};
 use crate::{IntegrateError, PairDamping, Particles};
 use rheodisk_boundary::{Boundary, Vec2};
 use rheodisk_neighbour::NeighbourList;
@@ -48,8 +49,13 @@ pub struct StepInfo {
     pub solver_iterations: u64,
 }
 
-/// Relative residual at which the implicit damping solve stops.
-const SOLVE_TOLERANCE: f64 = 1e-9;
+/// Relative residual at which the implicit damping solve stops:
+/// `|r|_{M^-1} <= SOLVE_TOLERANCE |c|_M`.
+const SOLVE_TOLERANCE: f64 = 1e-4;
+/// Steps between re-sorts of the disks into cell order. The re-sort happens
+/// at the start of every step whose count is a multiple of this, so a
+/// resumed run re-sorts at the same steps as one that never stopped.
+const SORT_INTERVAL: u64 = 2000;
 /// Iteration limit of the implicit damping solve.
 const SOLVE_MAX_ITERATIONS: usize = 200;
 
@@ -66,20 +72,13 @@ pub struct Integrator<P, D, B> {
     displacement: Vec<Vec2>,
     sums: PairSums,
     info: StepInfo,
-    damped: Vec<DampedPair>,
-    solver: SolverScratch,
-}
-
-#[derive(Debug, Clone, Default)]
-struct SolverScratch {
-    rhs: Vec<Vec2>,
-    res: Vec<Vec2>,
-    z: Vec<Vec2>,
-    p: Vec<Vec2>,
-    ap: Vec<Vec2>,
-    /// Block-diagonal preconditioner: `[a, b, c]` of the symmetric 2x2 `[[a, c], [c, b]]`.
-    diag: Vec<[f64; 3]>,
-    damp_force: Vec<Vec2>,
+    /// Damped pairs of the last pair pass, for the implicit solve.
+    records: Vec<Record>,
+    scratch: Scratch,
+    /// Half the smallest diameter: the largest move a step may make.
+    step_limit: f64,
+    /// The vector instruction set the kernels run with (detected at run time).
+    arch: pulp::Arch,
 }
 
 impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
@@ -109,9 +108,17 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         let max_cutoff = potential.range(p.max_diameter());
         let nlist = NeighbourList::new(max_cutoff, skin)?;
         nlist.check_box(&state.boundary)?;
+        let step_limit = 0.5 * p.min_diameter();
         let fresh = state.force.len() != n;
         if fresh {
             state.force = vec![Vec2::zeros(); n];
+        }
+        let p = &mut state.particles;
+        if p.id.len() != n {
+            p.id = (0..n as u32).collect();
+        }
+        if p.correction.len() != n {
+            p.correction = vec![Vec2::zeros(); n];
         }
         let mut me = Self {
             potential,
@@ -123,15 +130,18 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
             displacement: vec![Vec2::zeros(); n],
             sums: PairSums::default(),
             info: StepInfo::default(),
-            damped: Vec::new(),
-            solver: SolverScratch::default(),
+            records: Vec::new(),
+            scratch: Scratch::default(),
+            step_limit,
+            arch: pulp::Arch::new(),
         };
+        me.scratch.resize(&me.state.particles.mass);
         for p in me.state.particles.pos.iter_mut() {
             me.state.boundary.wrap(p);
         }
         me.rebuild()?;
         if fresh {
-            me.evaluate::<true>(None)?;
+            me.evaluate_explicit();
         }
         Ok(me)
     }
@@ -196,232 +206,204 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
     /// Advances one step of `dt`. With `observe`, the step also gathers the
     /// pair sums (energy, virials, dissipation, contacts) at its end.
     pub fn step(&mut self, observe: bool) -> Result<(), IntegrateError> {
+        if observe {
+            self.step_with::<true>()
+        } else {
+            self.step_with::<false>()
+        }
+    }
+
+    fn step_with<const OBSERVE: bool>(&mut self) -> Result<(), IntegrateError> {
+        if self.state.step.is_multiple_of(SORT_INTERVAL) {
+            self.sort()?;
+        }
         let dt = self.dt;
         let h = 0.5 * dt;
         let rate = self.state.boundary.shear_rate();
-        // First half-kick and drift, in peculiar velocities: the lab-frame
-        // velocity is constant during the drift, so the peculiar velocity
-        // changes by -gammadot (dy) x_hat as y moves by dy = c_y dt.
-        let mut max_disp2: f64 = 0.0;
-        let mut max_step2: f64 = 0.0;
-        let mut worst = 0usize;
-        {
-            let p = &mut self.state.particles;
-            for i in 0..p.pos.len() {
-                let c = p.vel[i] + self.state.force[i] * (h / p.mass[i]);
-                let step = c * dt;
-                let r = &mut p.pos[i];
-                r.x += step.x + rate * r.y * dt;
-                r.y += step.y;
-                p.vel[i] = Vec2::new(c.x - rate * step.y, c.y);
-                let d = &mut self.displacement[i];
-                *d += step;
-                max_disp2 = max_disp2.max(d.norm_squared());
-                let s2 = step.norm_squared();
-                if s2 > max_step2 {
-                    max_step2 = s2;
-                    worst = i;
-                }
-            }
-        }
-        self.state.boundary.advance(dt);
-        let limit = 0.5 * self.state.particles.min_diameter();
-        if !(max_step2 < limit * limit) {
-            return Err(self.blow_up(worst, max_step2.sqrt(), limit));
-        }
-        for r in self.state.particles.pos.iter_mut() {
-            self.state.boundary.wrap(r);
+        let implicit = self.scheme == Scheme::ImplicitDamping;
+        // First half-kick, drift and wrap, in peculiar velocities: the
+        // lab-frame velocity is constant during the drift, so the peculiar
+        // velocity changes by -gammadot (dy) x_hat as y moves by dy = c_y dt.
+        let mut after = self.state.boundary;
+        after.advance(dt);
+        let p = &mut self.state.particles;
+        let drift = self.arch.dispatch(kernel::KickDrift {
+            pos: &mut p.pos,
+            vel: &mut p.vel,
+            force: &self.state.force,
+            correction: &p.correction,
+            inv_mass: &self.scratch.inv_mass,
+            mass: &p.mass,
+            disp: &mut self.displacement,
+            acc: &mut self.scratch.acc,
+            after: &after,
+            rate,
+            dt,
+            predict: implicit,
+        });
+        self.state.boundary = after;
+        let limit = self.step_limit;
+        if !(drift.max_step2 < limit * limit) {
+            let p = &self.state.particles;
+            let (worst, moved) = kernel::farthest_step(
+                &p.vel,
+                &self.state.force,
+                &p.correction,
+                &self.scratch.inv_mass,
+                rate,
+                dt,
+                implicit,
+            );
+            return Err(self.blow_up(worst, moved, limit));
         }
         if self
             .nlist
-            .must_rebuild(max_disp2.sqrt(), self.state.boundary.strain())
+            .must_rebuild(drift.max_disp2.sqrt(), self.state.boundary.strain())
         {
             self.rebuild()?;
         }
         self.state.step += 1;
         self.state.time += dt;
-        match self.scheme {
-            Scheme::VelocityVerlet => {
-                if observe {
-                    self.evaluate::<true>(None)?;
-                } else {
-                    self.evaluate::<false>(None)?;
-                }
-                self.second_kick();
-            }
-            Scheme::ImplicitDamping => {
-                if observe {
-                    self.evaluate::<true>(Some(h))?;
-                } else {
-                    self.evaluate::<false>(Some(h))?;
-                }
-            }
-        }
-        self.check_finite()
-    }
-
-    /// Explicit second half-kick `c += F dt / 2m`.
-    fn second_kick(&mut self) {
-        let h = 0.5 * self.dt;
-        let p = &mut self.state.particles;
-        for ((c, f), m) in p.vel.iter_mut().zip(&self.state.force).zip(&p.mass) {
-            *c += f * (h / m);
-        }
-    }
-
-    /// Evaluates the forces at the current state. With `implicit = Some(h)`,
-    /// first solves `(M + h B) c = M c + h (F_c - f_stream)` for the
-    /// end-of-step velocities and stores them.
-    fn evaluate<const OBSERVE: bool>(
-        &mut self,
-        implicit: Option<f64>,
-    ) -> Result<(), IntegrateError> {
-        let sums = if implicit.is_some() {
-            pair_loop::<P, D, B, OBSERVE, true>(
-                &self.state.particles,
-                &self.nlist,
-                &self.potential,
-                &self.damping,
-                &self.state.boundary,
-                &mut self.state.force,
-                &mut self.damped,
-            )
-        } else {
-            pair_loop::<P, D, B, OBSERVE, false>(
-                &self.state.particles,
-                &self.nlist,
-                &self.potential,
-                &self.damping,
-                &self.state.boundary,
-                &mut self.state.force,
-                &mut self.damped,
-            )
-        };
-        if OBSERVE {
-            self.sums = sums;
-        }
-        if let Some(h) = implicit {
-            self.solve_damping(h)?;
-            let sums = if OBSERVE { Some(&mut self.sums) } else { None };
-            apply_damping(
-                &self.damped,
-                &self.state.particles.vel,
-                &mut self.state.force,
-                sums,
-            );
-        }
-        Ok(())
-    }
-
-    /// Preconditioned conjugate gradients for `(M + h B) c = M c* + h (F_c - f_s)`,
-    /// `B` the damping matrix of the recorded pairs and `f_s` their streaming
-    /// part; on entry `vel` holds `c*`, on exit the solution.
-    fn solve_damping(&mut self, h: f64) -> Result<(), IntegrateError> {
-        let n = self.state.particles.len();
-        let s = &mut self.solver;
-        for v in [
-            &mut s.rhs,
-            &mut s.res,
-            &mut s.z,
-            &mut s.p,
-            &mut s.ap,
-            &mut s.damp_force,
-        ] {
-            v.resize(n, Vec2::zeros());
-        }
-        s.diag.resize(n, [0.0; 3]);
-        let p = &mut self.state.particles;
-        let fc = &self.state.force;
-        for i in 0..n {
-            s.rhs[i] = p.vel[i] * p.mass[i] + fc[i] * h;
-            s.diag[i] = [p.mass[i], p.mass[i], 0.0];
-        }
-        for d in &self.damped {
-            let (i, j) = (d.i as usize, d.j as usize);
-            let fs = d.n * (d.b * d.stream * h);
-            s.rhs[i] -= fs;
-            s.rhs[j] += fs;
-            let (a, b, c) = (
-                h * d.b * d.n.x * d.n.x,
-                h * d.b * d.n.y * d.n.y,
-                h * d.b * d.n.x * d.n.y,
-            );
-            for k in [i, j] {
-                s.diag[k][0] += a;
-                s.diag[k][1] += b;
-                s.diag[k][2] += c;
-            }
-        }
-        // Residual of the initial guess c* (the half-kicked velocity).
-        apply_operator(&self.damped, &p.mass, h, &p.vel, &mut s.ap);
-        let mut rhs_norm2 = 0.0;
-        for i in 0..n {
-            s.res[i] = s.rhs[i] - s.ap[i];
-            rhs_norm2 += s.rhs[i].norm_squared();
-        }
-        let target2 = SOLVE_TOLERANCE * SOLVE_TOLERANCE * rhs_norm2.max(f64::MIN_POSITIVE);
-        precondition(&s.diag, &s.res, &mut s.z);
-        s.p.copy_from_slice(&s.z);
-        let mut rz: f64 = s.res.iter().zip(&s.z).map(|(r, z)| r.dot(z)).sum();
-        let mut res2: f64 = s.res.iter().map(|r| r.norm_squared()).sum();
-        let mut iterations = 0;
-        while res2 > target2 {
-            if iterations == SOLVE_MAX_ITERATIONS {
+        if implicit {
+            // Conservative force plus damping at the predictor, and the
+            // damped pairs; then the solve for the end-of-step velocity.
+            let (sums, count) = self.pair_pass::<OBSERVE, true>();
+            let p = &mut self.state.particles;
+            let records = &self.records[..count];
+            let solved = self.arch.dispatch(kernel::Solve {
+                records,
+                mass: &p.mass,
+                correction: &mut p.correction,
+                scratch: &mut self.scratch,
+                vel: &mut p.vel,
+                force: &mut self.state.force,
+                h,
+                scale: drift.norm,
+                tol: SOLVE_TOLERANCE,
+                max_iterations: SOLVE_MAX_ITERATIONS,
+            });
+            self.info.solver_iterations += solved.iterations as u64;
+            if !solved.converged {
                 return Err(IntegrateError::NotConverged {
                     step: self.state.step,
-                    iterations,
-                    residual: (res2 / rhs_norm2).sqrt(),
+                    iterations: solved.iterations,
+                    residual: solved.residual2.sqrt(),
                 });
             }
-            apply_operator(&self.damped, &p.mass, h, &s.p, &mut s.ap);
-            let pap: f64 = s.p.iter().zip(&s.ap).map(|(a, b)| a.dot(b)).sum();
-            let alpha = rz / pap;
-            res2 = 0.0;
-            for i in 0..n {
-                p.vel[i] += s.p[i] * alpha;
-                s.res[i] -= s.ap[i] * alpha;
-                res2 += s.res[i].norm_squared();
+            if OBSERVE {
+                self.sums = sums;
+                kernel::damping_sums(
+                    records,
+                    &p.pos,
+                    &p.vel,
+                    &self.state.boundary,
+                    h,
+                    &mut self.sums,
+                );
             }
-            precondition(&s.diag, &s.res, &mut s.z);
-            let rz_new: f64 = s.res.iter().zip(&s.z).map(|(r, z)| r.dot(z)).sum();
-            let beta = rz_new / rz;
-            rz = rz_new;
-            for i in 0..n {
-                s.p[i] = s.z[i] + s.p[i] * beta;
+            if !solved.finite_check.is_finite() {
+                return Err(self.non_finite());
             }
-            iterations += 1;
+        } else {
+            // Damping from the half-step velocities, then the explicit
+            // second half-kick.
+            let (sums, _) = self.pair_pass::<OBSERVE, false>();
+            let p = &mut self.state.particles;
+            std::mem::swap(&mut self.state.force, &mut self.scratch.acc);
+            if OBSERVE {
+                self.sums = sums;
+            }
+            let mut finite = 0.0;
+            for ((c, f), im) in p
+                .vel
+                .iter_mut()
+                .zip(&self.state.force)
+                .zip(&self.scratch.inv_mass)
+            {
+                *c += f * (h * im);
+                finite += c.x.abs() + c.y.abs() + f.x.abs() + f.y.abs();
+            }
+            if !finite.is_finite() {
+                return Err(self.non_finite());
+            }
         }
-        // The damping matrix annihilates uniform velocities, so the exact
-        // solution carries the momentum of the right-hand side, sum(rhs);
-        // CG meets that only to its tolerance, and the error would add up
-        // step after step. Restore it with a uniform shift: this makes the
-        // solve conserve momentum to round-off and only lowers the error
-        // in the energy norm.
-        let mut excess = Vec2::zeros();
-        let mut total_mass = 0.0;
-        for i in 0..n {
-            excess += s.rhs[i] - p.vel[i] * p.mass[i];
-            total_mass += p.mass[i];
-        }
-        let shift = excess / total_mass;
-        for c in p.vel.iter_mut() {
-            *c += shift;
-        }
-        self.info.solver_iterations += iterations as u64;
         Ok(())
     }
 
-    fn check_finite(&self) -> Result<(), IntegrateError> {
+    /// The pair pass over the list at the current state into `scratch.acc`
+    /// (zeroed by the kick-drift pass), with the half-step `h = dt / 2`;
+    /// with `COLLECT`, the damped pairs go to `records` (their number is
+    /// returned).
+    fn pair_pass<const OBSERVE: bool, const COLLECT: bool>(&mut self) -> (PairSums, usize) {
         let p = &self.state.particles;
-        let total: f64 = p
-            .vel
-            .iter()
-            .zip(&self.state.force)
-            .map(|(c, f)| c.x.abs() + c.y.abs() + f.x.abs() + f.y.abs())
-            .sum();
-        if total.is_finite() {
+        let (owners, neighbours) = self.nlist.flat();
+        self.arch
+            .dispatch(kernel::PairPass::<P, D, B, OBSERVE, COLLECT> {
+                pos: &p.pos,
+                vel: &p.vel,
+                diam: &p.diameter,
+                owners,
+                neighbours,
+                potential: &self.potential,
+                damping: &self.damping,
+                boundary: &self.state.boundary,
+                h: 0.5 * self.dt,
+                force: &mut self.scratch.acc,
+                records: &mut self.records,
+                block: &mut self.scratch.block,
+            })
+    }
+
+    /// Re-sorts the disks into the neighbour list's cell order (for memory
+    /// locality) and rebuilds the list. Permutes every per-disk array of the
+    /// state together; [`Particles::id`] keeps each disk's identity.
+    fn sort(&mut self) -> Result<(), IntegrateError> {
+        let p = &mut self.state.particles;
+        let Some(order) = self.nlist.cell_order(&p.pos, &self.state.boundary) else {
             return Ok(());
-        }
+        };
+        let force = &mut self.state.force;
+        permute(order, |a, b| {
+            p.pos.swap(a, b);
+            p.vel.swap(a, b);
+            p.diameter.swap(a, b);
+            p.mass.swap(a, b);
+            p.id.swap(a, b);
+            p.correction.swap(a, b);
+            force.swap(a, b);
+        });
+        self.scratch.resize(&p.mass);
+        self.rebuild()
+    }
+
+    /// Forces (conservative plus damping at the current velocities) and the
+    /// pair sums at the current state.
+    fn evaluate_explicit(&mut self) {
+        let p = &self.state.particles;
+        let (owners, neighbours) = self.nlist.flat();
+        self.scratch.acc.iter_mut().for_each(|f| *f = Vec2::zeros());
+        let (sums, _) = kernel::pair_pass::<P, D, B, true, false>(
+            &p.pos,
+            &p.vel,
+            &p.diameter,
+            owners,
+            neighbours,
+            &self.potential,
+            &self.damping,
+            &self.state.boundary,
+            0.5 * self.dt,
+            &mut self.scratch.acc,
+            &mut self.records,
+            &mut self.scratch.block,
+        );
+        std::mem::swap(&mut self.state.force, &mut self.scratch.acc);
+        self.sums = sums;
+    }
+
+    /// The error for a state that has turned non-finite: the first
+    /// particle with a non-finite force, velocity or position.
+    fn non_finite(&self) -> IntegrateError {
+        let p = &self.state.particles;
         let strain = self.state.boundary.strain();
         let step = self.state.step;
         for i in 0..p.len() {
@@ -431,21 +413,21 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
                 ("position", p.pos[i]),
             ] {
                 if !(v.x.is_finite() && v.y.is_finite()) {
-                    return Err(IntegrateError::NonFinite {
+                    return IntegrateError::NonFinite {
                         quantity,
                         particle: i,
                         step,
                         strain,
-                    });
+                    };
                 }
             }
         }
-        Err(IntegrateError::NonFinite {
+        IntegrateError::NonFinite {
             quantity: "force",
             particle: 0,
             step,
             strain,
-        })
+        }
     }
 
     /// The error for a step (numbered from 1) that moved a particle too far.
@@ -471,23 +453,18 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
     }
 }
 
-/// `out = (M + h B) v`.
-fn apply_operator(damped: &[DampedPair], mass: &[f64], h: f64, v: &[Vec2], out: &mut [Vec2]) {
-    for ((o, x), m) in out.iter_mut().zip(v).zip(mass) {
-        *o = x * *m;
-    }
-    for d in damped {
-        let (i, j) = (d.i as usize, d.j as usize);
-        let f = d.n * (h * d.b * (v[i] - v[j]).dot(&d.n));
-        out[i] += f;
-        out[j] -= f;
-    }
-}
-
-/// `z = P^-1 r` with the 2x2 block-diagonal preconditioner.
-fn precondition(diag: &[[f64; 3]], r: &[Vec2], z: &mut [Vec2]) {
-    for ((z, r), &[a, b, c]) in z.iter_mut().zip(r).zip(diag) {
-        let det = a * b - c * c;
-        *z = Vec2::new(b * r.x - c * r.y, a * r.y - c * r.x) / det;
+/// Applies the permutation `order` in place, through `swap(a, b)` calls:
+/// afterwards position `k` holds what was at `order[k]`. For each position
+/// the chain of earlier swaps is followed to where its element went; a
+/// nearly sorted order (a re-sort of sorted disks) costs O(n).
+fn permute(order: &[u32], mut swap: impl FnMut(usize, usize)) {
+    for i in 0..order.len() {
+        let mut j = order[i] as usize;
+        while j < i {
+            j = order[j] as usize;
+        }
+        if j != i {
+            swap(i, j);
+        }
     }
 }

@@ -17,6 +17,7 @@ mod error;
 pub mod fire;
 pub mod forces;
 mod integrator;
+mod kernel;
 mod particles;
 
 pub use damping::{FullRangeDamping, NoDamping, OverlapDamping, PairDamping};

@@ -5,7 +5,11 @@ use serde::{Deserialize, Serialize};
 
 /// Positions, peculiar velocities, diameters and masses of all disks.
 ///
-/// Structure of arrays; index `i` is one disk throughout.
+/// Structure of arrays; index `i` is one disk across the arrays. The
+/// integrator re-sorts the disks into cell order every few thousand steps
+/// (at step counts fixed in advance, so a resumed run sorts at the same
+/// steps) for memory locality; [`Particles::id`] follows each disk through
+/// the re-sorts.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Particles {
     /// Positions, wrapped into the box `[0, L_x) x [0, L_y)`.
@@ -16,6 +20,18 @@ pub struct Particles {
     pub diameter: Vec<f64>,
     /// Masses (units of `m`).
     pub mass: Vec<f64>,
+    /// The disk's index in the initial configuration (what outputs that
+    /// follow single disks map back to). Empty in files written before
+    /// re-sorting existed: then the current order is taken as the initial one.
+    #[serde(default)]
+    pub id: Vec<u32>,
+    /// The velocity correction of the last implicit damping solve (the
+    /// end-of-step velocity minus the solve's predictor), which the next
+    /// solve's predictor reuses. Evolving state of
+    /// `Scheme::ImplicitDamping`, kept here so that a resumed run continues
+    /// bit for bit; empty reads as zero.
+    #[serde(default)]
+    pub correction: Vec<Vec2>,
 }
 
 impl Particles {
@@ -28,6 +44,8 @@ impl Particles {
             vel: vec![Vec2::zeros(); n],
             diameter,
             mass: vec![1.0; n],
+            id: (0..n as u32).collect(),
+            correction: vec![Vec2::zeros(); n],
         }
     }
 

@@ -52,6 +52,9 @@ pub struct NeighbourList {
     /// `starts[i]..starts[i+1]` indexes the neighbours `j > i` of `i`.
     starts: Vec<u32>,
     neighbours: Vec<u32>,
+    /// `owners[k]` is the particle `i` of the pair whose `j` is `neighbours[k]`:
+    /// the list flattened, so a pair loop needs no nested loop.
+    owners: Vec<u32>,
     // cell grid scratch
     cell_of: Vec<u32>,
     cell_starts: Vec<u32>,
@@ -108,6 +111,13 @@ impl NeighbourList {
     /// Number of particles the list was built for.
     pub fn particles(&self) -> usize {
         self.starts.len().saturating_sub(1)
+    }
+
+    /// The list flattened: pair `k` is `(owners[k], neighbours[k])`, in list
+    /// order (`i` ascending, then `j` ascending).
+    #[inline]
+    pub fn flat(&self) -> (&[u32], &[u32]) {
+        (&self.owners, &self.neighbours)
     }
 
     /// All pairs `(i, j)` in list order.
@@ -215,9 +225,30 @@ impl NeighbourList {
                 self.starts.push(self.neighbours.len() as u32);
             }
         }
+        self.owners.clear();
+        for i in 0..n {
+            let count = (self.starts[i + 1] - self.starts[i]) as usize;
+            self.owners.extend(std::iter::repeat_n(i as u32, count));
+        }
         self.strain_at_build = boundary.strain();
         self.builds += 1;
         Ok(())
+    }
+
+    /// The particles in cell order: cells row by row (`y`, then `x`), by
+    /// index within a cell. Reordering the particles so makes a pair loop
+    /// walk memory almost in order. Uses the list's cell grid; `None` when
+    /// the box has fewer than three cells along an axis (then the build
+    /// searches all pairs and the order does not matter).
+    pub fn cell_order<B: Boundary>(&mut self, positions: &[Vec2], boundary: &B) -> Option<&[u32]> {
+        let rl = self.list_range();
+        let ncx = (boundary.lx() / rl).floor() as usize;
+        let ncy = (boundary.ly() / rl).floor() as usize;
+        if ncx < 3 || ncy < 3 {
+            return None;
+        }
+        self.bin(positions, boundary, ncx, ncy);
+        Some(&self.cell_members)
     }
 
     /// Counting sort of particles into cells.

@@ -1,0 +1,723 @@
+//! The fast path of a step: the fused kick-drift-wrap pass, the pair pass in
+//! blocks the compiler vectorises, and the implicit damping solve.
+//!
+//! Every loop here is branch-free in the data: a pair beyond its range or
+//! outside the overlap multiplies by zero instead of being skipped, so that
+//! the block loop vectorises and pairs in the skin add exact zeros (the
+//! determinism argument of the neighbour list). Sums run in a fixed order.
+
+use crate::PairDamping;
+use crate::forces::PairSums;
+use rheodisk_boundary::{Boundary, Vec2};
+use rheodisk_potential::PairPotential;
+
+/// Pairs per block of the pair pass: the block's arrays (about 20 kB) stay
+/// in the L1 cache.
+pub(crate) const BLOCK: usize = 128;
+
+/// A damped pair as the implicit solve needs it. With `g = sqrt(h b) n`
+/// (`n` the unit vector from `j'` to `i`, `h = dt/2`), the damping matrix
+/// times `h` is `sum g g^T (e_i - e_j)(e_i - e_j)^T`.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Record {
+    pub i: u32,
+    pub j: u32,
+    pub g: Vec2,
+}
+
+/// The structure-of-arrays scratch of one block of pairs.
+#[derive(Clone)]
+pub(crate) struct Block {
+    // inputs
+    dx: [f64; BLOCK],
+    dy: [f64; BLOCK],
+    dvx: [f64; BLOCK],
+    dvy: [f64; BLOCK],
+    dsum: [f64; BLOCK],
+    // outputs
+    fx: [f64; BLOCK],
+    fy: [f64; BLOCK],
+    gx: [f64; BLOCK],
+    gy: [f64; BLOCK],
+    b: [f64; BLOCK],
+    // outputs when observing
+    energy: [f64; BLOCK],
+    fcx: [f64; BLOCK],
+    fcy: [f64; BLOCK],
+    dissipation: [f64; BLOCK],
+    inside: [f64; BLOCK],
+    overlap: [f64; BLOCK],
+    /// Damped pairs of the block, compacted.
+    staged: [Record; BLOCK],
+}
+
+impl Block {
+    pub fn new() -> Box<Self> {
+        Box::new(Self {
+            dx: [0.0; BLOCK],
+            dy: [0.0; BLOCK],
+            dvx: [0.0; BLOCK],
+            dvy: [0.0; BLOCK],
+            dsum: [0.0; BLOCK],
+            fx: [0.0; BLOCK],
+            fy: [0.0; BLOCK],
+            gx: [0.0; BLOCK],
+            gy: [0.0; BLOCK],
+            b: [0.0; BLOCK],
+            staged: [Record::default(); BLOCK],
+            energy: [0.0; BLOCK],
+            fcx: [0.0; BLOCK],
+            fcy: [0.0; BLOCK],
+            dissipation: [0.0; BLOCK],
+            inside: [0.0; BLOCK],
+            overlap: [0.0; BLOCK],
+        })
+    }
+}
+
+/// Reusable buffers of the pair pass and of the solve.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Scratch {
+    /// Force accumulator of the pair pass; the solve turns it into its
+    /// residual `r`.
+    pub acc: Vec<Vec2>,
+    /// Solve: velocity correction, search direction and `h B p`.
+    pub delta: Vec<Vec2>,
+    pub p: Vec<Vec2>,
+    pub q: Vec<Vec2>,
+    /// `1 / m_i`.
+    pub inv_mass: Vec<f64>,
+    /// The pair pass's block.
+    pub block: Box<Block>,
+    /// `sum m_i`.
+    pub total_mass: f64,
+}
+
+impl Scratch {
+    pub fn resize(&mut self, mass: &[f64]) {
+        let n = mass.len();
+        for v in [&mut self.acc, &mut self.delta, &mut self.p, &mut self.q] {
+            v.resize(n, Vec2::zeros());
+        }
+        self.inv_mass.clear();
+        self.inv_mass.extend(mass.iter().map(|m| 1.0 / m));
+        let mut total = Lanes::default();
+        for_lanes(n, |i, l| total.0[l] += mass[i]);
+        self.total_mass = total.total();
+    }
+}
+
+/// Four partial sums combined in a fixed order: a reduction that keeps its
+/// bits whatever the vector width, and breaks the latency chain.
+#[derive(Clone, Copy, Default)]
+pub(crate) struct Lanes(pub [f64; 4]);
+
+impl Lanes {
+    #[inline(always)]
+    pub fn total(self) -> f64 {
+        (self.0[0] + self.0[1]) + (self.0[2] + self.0[3])
+    }
+}
+
+/// Calls `f(i, i % 4)` for `i` in `0..n`, four at a time, so that per-lane
+/// accumulators indexed by the second argument live in registers.
+#[inline(always)]
+pub(crate) fn for_lanes(n: usize, mut f: impl FnMut(usize, usize)) {
+    let full = n & !3;
+    let mut i = 0;
+    while i < full {
+        for l in 0..4 {
+            f(i + l, l);
+        }
+        i += 4;
+    }
+    while i < n {
+        f(i, i & 3);
+        i += 1;
+    }
+}
+
+impl Default for Box<Block> {
+    fn default() -> Self {
+        Block::new()
+    }
+}
+
+impl std::fmt::Debug for Block {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Block")
+    }
+}
+
+/// What the kick-drift pass reports.
+pub(crate) struct Drift {
+    /// Largest squared peculiar displacement since the list build.
+    pub max_disp2: f64,
+    /// Largest squared displacement of this step.
+    pub max_step2: f64,
+    /// `sum m |c|^2` of the velocities left in `vel` (the solve's scale).
+    pub norm: f64,
+}
+
+/// The arguments of [`kick_drift`], for `pulp` dispatch (see [`PairPass`]).
+pub(crate) struct KickDrift<'a, B> {
+    pub pos: &'a mut [Vec2],
+    pub vel: &'a mut [Vec2],
+    pub force: &'a [Vec2],
+    pub correction: &'a [Vec2],
+    pub inv_mass: &'a [f64],
+    pub mass: &'a [f64],
+    pub disp: &'a mut [Vec2],
+    pub acc: &'a mut [Vec2],
+    pub after: &'a B,
+    pub rate: f64,
+    pub dt: f64,
+    pub predict: bool,
+}
+
+impl<B: Boundary> pulp::WithSimd for KickDrift<'_, B> {
+    type Output = Drift;
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> Drift {
+        kick_drift(
+            self.pos,
+            self.vel,
+            self.force,
+            self.correction,
+            self.inv_mass,
+            self.mass,
+            self.disp,
+            self.acc,
+            self.after,
+            self.rate,
+            self.dt,
+            self.predict,
+        )
+    }
+}
+
+/// First half-kick, drift and wrap in one pass. Leaves in `vel` the
+/// half-kicked, drifted peculiar velocity `c*`; when `predict`, adds the
+/// predictor of the implicit solve: `h F / m` (a full kick with the old
+/// force) plus the last solve's `correction`. Zeroes `acc`. `after` is the
+/// box already advanced by `dt`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(crate) fn kick_drift<B: Boundary>(
+    pos: &mut [Vec2],
+    vel: &mut [Vec2],
+    force: &[Vec2],
+    correction: &[Vec2],
+    inv_mass: &[f64],
+    mass: &[f64],
+    disp: &mut [Vec2],
+    acc: &mut [Vec2],
+    after: &B,
+    rate: f64,
+    dt: f64,
+    predict: bool,
+) -> Drift {
+    let h = 0.5 * dt;
+    let n = pos.len();
+    let after = *after;
+    let correction = if predict {
+        &correction[..n]
+    } else {
+        correction
+    };
+    let (vel, force, inv_mass, mass, disp, acc) = (
+        &mut vel[..n],
+        &force[..n],
+        &inv_mass[..n],
+        &mass[..n],
+        &mut disp[..n],
+        &mut acc[..n],
+    );
+    let (mut max_disp2, mut max_step2, mut norm) =
+        (Lanes::default(), Lanes::default(), Lanes::default());
+    for_lanes(
+        n,
+        #[inline(always)]
+        |i, l| {
+            let hm = h * inv_mass[i];
+            let f = force[i];
+            let c = vel[i] + f * hm;
+            let step = c * dt;
+            let mut r = pos[i];
+            r.x += step.x + rate * r.y * dt;
+            r.y += step.y;
+            let cs = Vec2::new(c.x - rate * step.y, c.y);
+            let g = if predict {
+                cs + f * hm + correction[i]
+            } else {
+                cs
+            };
+            vel[i] = g;
+            let d = disp[i] + step;
+            disp[i] = d;
+            let d2 = d.norm_squared();
+            if d2 > max_disp2.0[l] {
+                max_disp2.0[l] = d2;
+            }
+            let s2 = step.norm_squared();
+            // NaN steps count as too large.
+            if !(s2 <= max_step2.0[l]) {
+                max_step2.0[l] = s2;
+            }
+            after.wrap(&mut r);
+            pos[i] = r;
+            acc[i] = Vec2::zeros();
+            norm.0[l] += mass[i] * g.norm_squared();
+        },
+    );
+    let max = |a: Lanes| {
+        a.0.iter()
+            .fold(0.0_f64, |m, &x| if !(x <= m) { x } else { m })
+    };
+    Drift {
+        max_disp2: max(max_disp2),
+        max_step2: max(max_step2),
+        norm: norm.total(),
+    }
+}
+
+/// The particle that moved farthest in the step that [`kick_drift`] just
+/// made, recovered from its velocity and the force that kicked it (the slow
+/// path of a blow-up report).
+pub(crate) fn farthest_step(
+    vel: &[Vec2],
+    force: &[Vec2],
+    correction: &[Vec2],
+    inv_mass: &[f64],
+    rate: f64,
+    dt: f64,
+    predict: bool,
+) -> (usize, f64) {
+    let h = 0.5 * dt;
+    let mut worst = (0, 0.0);
+    for i in 0..vel.len() {
+        let hm = h * inv_mass[i];
+        let g = vel[i];
+        let cs = if predict {
+            g - force[i] * hm - correction[i]
+        } else {
+            g
+        };
+        // cs = (c_x - rate c_y dt, c_y)
+        let c = Vec2::new(cs.x + rate * cs.y * dt, cs.y);
+        let s = (c * dt).norm();
+        if !(s <= worst.1) {
+            worst = (i, s);
+        }
+    }
+    worst
+}
+
+/// The arguments of [`pair_pass`], as a value that `pulp` can dispatch:
+/// `arch.dispatch(PairPass { .. })` compiles the pass for the best vector
+/// instruction set the CPU offers (AVX2 or AVX-512 on x86-64, detected at run
+/// time; the baseline SSE2 otherwise), with no `-C target-cpu` needed.
+pub(crate) struct PairPass<'a, P, D, B, const OBSERVE: bool, const COLLECT: bool> {
+    pub pos: &'a [Vec2],
+    pub vel: &'a [Vec2],
+    pub diam: &'a [f64],
+    pub owners: &'a [u32],
+    pub neighbours: &'a [u32],
+    pub potential: &'a P,
+    pub damping: &'a D,
+    pub boundary: &'a B,
+    pub h: f64,
+    pub force: &'a mut [Vec2],
+    pub records: &'a mut Vec<Record>,
+    pub block: &'a mut Block,
+}
+
+impl<P, D, B, const OBSERVE: bool, const COLLECT: bool> pulp::WithSimd
+    for PairPass<'_, P, D, B, OBSERVE, COLLECT>
+where
+    P: PairPotential,
+    D: PairDamping,
+    B: Boundary,
+{
+    type Output = (PairSums, usize);
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
+        pair_pass::<P, D, B, OBSERVE, COLLECT>(
+            self.pos,
+            self.vel,
+            self.diam,
+            self.owners,
+            self.neighbours,
+            self.potential,
+            self.damping,
+            self.boundary,
+            self.h,
+            self.force,
+            self.records,
+            self.block,
+        )
+    }
+}
+
+/// The pair pass: adds to `force` the conservative force plus the damping
+/// force at the velocities `vel`, for every listed pair (`owners[k]`,
+/// `neighbours[k]`). With `COLLECT`, also writes the damped pairs to
+/// `records` (growing it when needed) and returns their number. With
+/// `OBSERVE`, returns the pair sums (the dissipative ones at `vel`).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(crate) fn pair_pass<P, D, B, const OBSERVE: bool, const COLLECT: bool>(
+    pos: &[Vec2],
+    vel: &[Vec2],
+    diam: &[f64],
+    owners: &[u32],
+    neighbours: &[u32],
+    potential: &P,
+    damping: &D,
+    boundary: &B,
+    h: f64,
+    force: &mut [Vec2],
+    records: &mut Vec<Record>,
+    blk: &mut Block,
+) -> (PairSums, usize)
+where
+    P: PairPotential,
+    D: PairDamping,
+    B: Boundary,
+{
+    let (potential, damping, boundary) = (*potential, *damping, *boundary);
+    let mut sums = PairSums::default();
+    let mut count = 0usize;
+    let total = neighbours.len().min(owners.len());
+    let np = pos.len();
+    let (vel, diam, force) = (&vel[..np], &diam[..np], &mut force[..np]);
+    let mut k0 = 0;
+    while k0 < total {
+        let m = (total - k0).min(BLOCK);
+        let own = &owners[k0..k0 + m];
+        let nbr = &neighbours[k0..k0 + m];
+        for k in 0..m {
+            let (i, j) = (own[k] as usize, nbr[k] as usize);
+            let d = pos[i] - pos[j];
+            let v = vel[i] - vel[j];
+            blk.dx[k] = d.x;
+            blk.dy[k] = d.y;
+            blk.dvx[k] = v.x;
+            blk.dvy[k] = v.y;
+            blk.dsum[k] = diam[i] + diam[j];
+        }
+        compute::<P, D, B, OBSERVE, COLLECT>(blk, m, &potential, &damping, &boundary, h);
+        let mut staged = 0usize;
+        for k in 0..m {
+            let (i, j) = (own[k] as usize, nbr[k] as usize);
+            let f = Vec2::new(blk.fx[k], blk.fy[k]);
+            force[i] += f;
+            force[j] -= f;
+            if COLLECT {
+                // staged <= k < BLOCK: the mask only shows the compiler so.
+                blk.staged[staged & (BLOCK - 1)] = Record {
+                    i: own[k],
+                    j: nbr[k],
+                    g: Vec2::new(blk.gx[k], blk.gy[k]),
+                };
+                staged += usize::from(blk.b[k] > 0.0);
+            }
+            if OBSERVE {
+                let dr = Vec2::new(blk.dx[k], blk.dy[k]);
+                sums.energy += blk.energy[k];
+                let fc = Vec2::new(blk.fcx[k], blk.fcy[k]);
+                PairSums::add_virial(&mut sums.virial_conservative, dr, fc);
+                if !COLLECT {
+                    PairSums::add_virial(&mut sums.virial_dissipative, dr, f - fc);
+                    sums.dissipation += blk.dissipation[k];
+                }
+                sums.interacting += blk.inside[k] as u64;
+                sums.overlapping += blk.overlap[k] as u64;
+            }
+        }
+        if COLLECT {
+            let staged = staged.min(BLOCK);
+            if count + staged > records.len() {
+                // Grows only past the largest count so far, with headroom.
+                let want = count + staged;
+                records.resize(want + want / 8 + BLOCK, Record::default());
+            }
+            records[count..count + staged].copy_from_slice(&blk.staged[..staged]);
+            count += staged;
+        }
+        k0 += m;
+    }
+    (sums, count)
+}
+
+/// The arithmetic of one block: every pair, in range or not, masked.
+#[inline(always)]
+fn compute<P, D, B, const OBSERVE: bool, const COLLECT: bool>(
+    blk: &mut Block,
+    m: usize,
+    potential: &P,
+    damping: &D,
+    boundary: &B,
+    h: f64,
+) where
+    P: PairPotential,
+    D: PairDamping,
+    B: Boundary,
+{
+    // Local copies: the block's stores cannot alias them, so the box's
+    // lengths and inverses stay in registers and the loop vectorises.
+    let (potential, damping, boundary) = (*potential, *damping, *boundary);
+    let m = m.min(BLOCK);
+    for k in 0..m {
+        let dr = boundary.min_image(Vec2::new(blk.dx[k], blk.dy[k]));
+        let r2 = dr.x * dr.x + dr.y * dr.y;
+        let d_ij = 0.5 * blk.dsum[k];
+        let range = potential.range(d_ij);
+        let inside = r2 < range * range;
+        let r = r2.sqrt();
+        let n = dr * (1.0 / r);
+        let e = potential.eval(r, d_ij);
+        let b = if inside {
+            damping.coefficient(r, d_ij, range)
+        } else {
+            0.0
+        };
+        let fc = if inside { e.force } else { 0.0 };
+        let stream = boundary.relative_streaming_velocity(dr).dot(&n);
+        let w = blk.dvx[k] * n.x + blk.dvy[k] * n.y + stream;
+        let fm = fc - b * w;
+        blk.fx[k] = fm * n.x;
+        blk.fy[k] = fm * n.y;
+        if COLLECT {
+            let q = (h * b).sqrt();
+            blk.gx[k] = q * n.x;
+            blk.gy[k] = q * n.y;
+            blk.b[k] = b;
+        }
+        if OBSERVE {
+            blk.dx[k] = dr.x;
+            blk.dy[k] = dr.y;
+            blk.energy[k] = if inside { e.energy } else { 0.0 };
+            blk.fcx[k] = fc * n.x;
+            blk.fcy[k] = fc * n.y;
+            blk.dissipation[k] = b * w * w;
+            blk.inside[k] = if inside { 1.0 } else { 0.0 };
+            blk.overlap[k] = if r < d_ij { 1.0 } else { 0.0 };
+        }
+    }
+}
+
+/// The outcome of a solve.
+pub(crate) struct Solved {
+    pub iterations: usize,
+    /// `|r|^2 / (m scale)` at exit.
+    pub residual2: f64,
+    pub converged: bool,
+    /// `sum |c| + |F|` over the result: finite unless something is.
+    pub finite_check: f64,
+}
+
+/// The arguments of [`solve`], for `pulp` dispatch (see [`PairPass`]).
+pub(crate) struct Solve<'a> {
+    pub records: &'a [Record],
+    pub mass: &'a [f64],
+    pub correction: &'a mut [Vec2],
+    pub scratch: &'a mut Scratch,
+    pub vel: &'a mut [Vec2],
+    pub force: &'a mut [Vec2],
+    pub h: f64,
+    pub scale: f64,
+    pub tol: f64,
+    pub max_iterations: usize,
+}
+
+impl pulp::WithSimd for Solve<'_> {
+    type Output = Solved;
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> Solved {
+        solve(
+            self.records,
+            self.mass,
+            self.correction,
+            self.scratch,
+            self.vel,
+            self.force,
+            self.h,
+            self.scale,
+            self.tol,
+            self.max_iterations,
+        )
+    }
+}
+
+/// Conjugate gradients for the damping of the second half-kick,
+/// `(M + h B) c = M c* + h (F_c - f_s)`, preconditioned by `M`.
+///
+/// The predictor is `g = g0 + e`: `g0 = c* + h F_old / m` (a full kick with
+/// the old force) plus `e`, the last solve's correction `c - g0` (in
+/// `correction`), so that what the last solve had to fix carries over. On
+/// entry `vel` holds `g` and `s.acc` the pair-pass force at it,
+/// `F(g) = F_c + F_d(g)`; as `M g0 = M c* + h F_old`, the residual of `g`
+/// is `r0 = h (F(g) - F_old) - M e`. On exit `vel` holds the solution `c`
+/// (its total momentum restored exactly, see below), `force` the force at
+/// it, `F_old + (r + M (c - g0)) / h = F_c + F_d(c)`, and `correction` the
+/// new `c - g0`. `scale` is `sum m |g|^2`; the solve stops when
+/// `|r|^2 / m <= tol^2 scale`: the velocity is then right to `tol`
+/// relative, in the kinetic-energy norm.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(crate) fn solve(
+    records: &[Record],
+    mass: &[f64],
+    correction: &mut [Vec2],
+    s: &mut Scratch,
+    vel: &mut [Vec2],
+    force: &mut [Vec2],
+    h: f64,
+    scale: f64,
+    tol: f64,
+    max_iterations: usize,
+) -> Solved {
+    let n = vel.len();
+    let scale = scale.max(f64::MIN_POSITIVE);
+    let target = tol * tol * scale;
+    let mass = &mass[..n];
+    let inv_mass = &s.inv_mass[..n];
+    let force = &mut force[..n];
+    let r = &mut s.acc[..n];
+    let delta = &mut s.delta[..n];
+    let p = &mut s.p[..n];
+    let q = &mut s.q[..n];
+    let prev = &mut correction[..n];
+    // delta = c - g0 starts at e; r0 = h (F(g) - F_old) - M e; p0 = r0 / m.
+    let (mut rz, mut pmp) = (Lanes::default(), Lanes::default());
+    for_lanes(
+        n,
+        #[inline(always)]
+        |i, l| {
+            let ri = (r[i] - force[i]) * h - prev[i] * mass[i];
+            r[i] = ri;
+            let zi = ri * inv_mass[i];
+            p[i] = zi;
+            delta[i] = prev[i];
+            q[i] = Vec2::zeros();
+            rz.0[l] += ri.dot(&zi);
+            pmp.0[l] += mass[i] * zi.norm_squared();
+        },
+    );
+    let (mut rz, mut pmp) = (rz.total(), pmp.total());
+    let mut iterations = 0;
+    let mut converged = rz <= target;
+    while !converged && iterations < max_iterations {
+        // q = h B p, and p.h B p.
+        let mut pbp = 0.0;
+        for d in records {
+            let (i, j) = (d.i as usize, d.j as usize);
+            let t = d.g.dot(&(p[i] - p[j]));
+            let f = d.g * t;
+            q[i] += f;
+            q[j] -= f;
+            pbp += t * t;
+        }
+        let alpha = rz / (pmp + pbp);
+        let mut rz_new = Lanes::default();
+        for_lanes(
+            n,
+            #[inline(always)]
+            |i, l| {
+                delta[i] += p[i] * alpha;
+                let ri = r[i] - (p[i] * mass[i] + q[i]) * alpha;
+                r[i] = ri;
+                q[i] = Vec2::zeros();
+                rz_new.0[l] += ri.norm_squared() * inv_mass[i];
+            },
+        );
+        let rz_new = rz_new.total();
+        iterations += 1;
+        converged = rz_new <= target;
+        if converged {
+            rz = rz_new;
+            break;
+        }
+        let beta = rz_new / rz;
+        rz = rz_new;
+        let mut pmp_new = Lanes::default();
+        for_lanes(
+            n,
+            #[inline(always)]
+            |i, l| {
+                let pi = r[i] * inv_mass[i] + p[i] * beta;
+                p[i] = pi;
+                pmp_new.0[l] += mass[i] * pi.norm_squared();
+            },
+        );
+        pmp = pmp_new.total();
+    }
+    // The damping matrix annihilates uniform velocities, so the exact
+    // solution carries the momentum of the right-hand side; CG meets that
+    // only to its tolerance, and the error would add up step after step.
+    // A uniform shift by sum(r) / sum(m) restores it (and leaves the
+    // damping force unchanged).
+    let (mut mx, mut my) = (Lanes::default(), Lanes::default());
+    for_lanes(
+        n,
+        #[inline(always)]
+        |i, l| {
+            mx.0[l] += r[i].x;
+            my.0[l] += r[i].y;
+        },
+    );
+    let shift = Vec2::new(mx.total(), my.total()) / s.total_mass;
+    let inv_h = 1.0 / h;
+    let mut finite = Lanes::default();
+    for_lanes(
+        n,
+        #[inline(always)]
+        |i, l| {
+            let c = vel[i] + delta[i] - prev[i] + shift;
+            prev[i] = delta[i] + shift;
+            vel[i] = c;
+            let f = force[i] + (r[i] + delta[i] * mass[i]) * inv_h;
+            force[i] = f;
+            finite.0[l] += c.x.abs() + c.y.abs() + f.x.abs() + f.y.abs();
+        },
+    );
+    Solved {
+        iterations,
+        residual2: rz / scale,
+        converged,
+        finite_check: finite.total(),
+    }
+}
+
+/// Dissipative virial and dissipated power of the recorded pairs at the
+/// velocities `vel` (the implicit scheme's end-of-step velocities).
+#[inline(always)]
+pub(crate) fn damping_sums<B: Boundary>(
+    records: &[Record],
+    pos: &[Vec2],
+    vel: &[Vec2],
+    boundary: &B,
+    h: f64,
+    sums: &mut PairSums,
+) {
+    let inv_h = 1.0 / h;
+    let mut virial = [0.0; 3];
+    let mut dissipation = 0.0;
+    for d in records {
+        let (i, j) = (d.i as usize, d.j as usize);
+        let dr = boundary.min_image(pos[i] - pos[j]);
+        // q = sqrt(h b) (v_ij . n), the streaming part included: the force
+        // is -b (v_ij . n) n = -q g / h.
+        let stream = boundary.relative_streaming_velocity(dr);
+        let q = d.g.dot(&(vel[i] - vel[j] + stream));
+        let f = d.g * (-q * inv_h);
+        PairSums::add_virial(&mut virial, dr, f);
+        dissipation += q * q * inv_h;
+    }
+    sums.virial_dissipative = virial;
+    sums.dissipation = dissipation;
+}
