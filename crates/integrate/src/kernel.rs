@@ -221,6 +221,7 @@ pub(crate) fn kick_drift<B: Boundary>(
     let h = 0.5 * dt;
     let n = pos.len();
     let after = *after;
+    let (lx, ly) = (after.lx(), after.ly());
     let correction = if predict {
         &correction[..n]
     } else {
@@ -265,7 +266,12 @@ pub(crate) fn kick_drift<B: Boundary>(
             if !(s2 <= max_step2.0[l]) {
                 max_step2.0[l] = s2;
             }
-            after.wrap(&mut r);
+            // Few disks cross an edge in a step: a well-predicted test
+            // skips the wrap's arithmetic for the others (the wrap leaves
+            // a position inside the box as it is).
+            if !(r.x >= 0.0 && r.x < lx && r.y >= 0.0 && r.y < ly) {
+                after.wrap(&mut r);
+            }
             pos[i] = r;
             acc[i] = Vec2::zeros();
             norm.0[l] += mass[i] * g.norm_squared();
