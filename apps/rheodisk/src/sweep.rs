@@ -12,9 +12,10 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-/// Seconds per atom-step assumed for the cost estimate of `--plan`
-/// (the engine's 60-160 ns on one core at N = 1000).
-const SECONDS_PER_ATOM_STEP: f64 = 110e-9;
+/// Seconds per atom-step assumed for the cost estimate of `--plan`: the
+/// whole paper-quick campaign took 1600 core-seconds for 3.1e10 atom-steps
+/// (N = 1000, ImplicitDamping, sampling and checkpoints included).
+const SECONDS_PER_ATOM_STEP: f64 = 50e-9;
 
 /// Options of `rheodisk sweep`.
 #[derive(Args, Debug)]

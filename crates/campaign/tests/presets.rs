@@ -24,7 +24,7 @@ fn presets_plan_and_are_sized_as_documented() {
     assert!(quick.points().all(|p| p.point.n == 1000));
     let lowest = quick.points().map(|p| p.point.gammadot).fold(1.0, f64::min);
     assert_eq!(lowest, 1e-5);
-    // The preset's comment: 3.1e10 atom-steps, about 30 minutes on 2 cores.
+    // The preset's comment: 3.1e10 atom-steps, about 15 minutes on 2 cores.
     let work = quick.work();
     assert!(
         (2.9e10..3.3e10).contains(&work),
