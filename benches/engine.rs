@@ -6,11 +6,10 @@
 //! `cargo bench --bench engine`; `RHEODISK_BENCH_MAX_N=10000` skips N = 1e5.
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use rheodisk::integrate::forces::pair_forces_unobserved;
 use rheodisk::integrate::{Integrator, State, fire};
 use rheodisk::{
     Boundary, FireParams, HarmonicAttractive, LeesEdwards, NeighbourList, OverlapDamping, Packing,
-    PairPotential, Scheme, Vec2,
+    PairPotential, Scheme,
 };
 use std::hint::black_box;
 
@@ -58,22 +57,13 @@ fn bench(c: &mut Criterion) {
     for phi in [0.82, 0.90] {
         let mut kernel = c.benchmark_group(format!("pair_kernel/phi={phi}"));
         for n in sizes() {
-            let engine = prepared(n, phi, Scheme::ImplicitDamping);
-            let s = engine.state();
+            let mut engine = prepared(n, phi, Scheme::VelocityVerlet);
             let pairs = engine.neighbour_list().len() as u64;
-            let mut force = vec![Vec2::zeros(); n];
             kernel.throughput(Throughput::Elements(pairs));
             kernel.bench_function(BenchmarkId::from_parameter(n), |b| {
                 b.iter(|| {
-                    pair_forces_unobserved(
-                        &s.particles,
-                        engine.neighbour_list(),
-                        engine.potential(),
-                        engine.damping(),
-                        &s.boundary,
-                        &mut force,
-                    );
-                    black_box(&force);
+                    engine.recompute_forces();
+                    black_box(&engine.state().force);
                 })
             });
         }

@@ -2,7 +2,7 @@
 //! (a) force = -grad E by perturbing one coordinate and differencing the
 //! total energy; (b) forces sum to zero, with damping and velocities in a
 //! sheared box; (c) total peculiar momentum conserved in an unthermostatted
-//! sheared run.
+//! sheared run; (d) the integrator's vectorised kernel equals the plain loop.
 
 mod common;
 
@@ -294,4 +294,55 @@ fn peculiar_momentum_with_vertical_drift() {
         );
         assert!(worst < 1e-11 * p0.y, "{scheme:?}: deviation {worst:e}");
     }
+}
+
+// ---------------------------------------------------------------------------
+// (d) The integrator's blocked, masked kernel gives the forces of the plain
+// loop: random dense disks with velocities in a sheared box at an offset past
+// half the box (pairs across every edge, in both attractive branches and in
+// the skin), for each damping.
+
+fn check_kernel_matches_plain_loop<D: PairDamping>(damping: D, seed: u64) {
+    let mut r = rng(seed);
+    let n = 3000;
+    let (mut p, lx, ly) = random_disks(&mut r, n, 0.86, 1.0);
+    p.vel = random_velocities(&mut r, n, 0.05);
+    let pot = HarmonicAttractive::new(5e-3).unwrap();
+    let boundary = LeesEdwards::at_strain(lx, ly, 0.01, 0.73).unwrap();
+    let state = State {
+        particles: p,
+        force: vec![],
+        boundary,
+        step: 1,
+        time: 0.1,
+    };
+    let mut integ =
+        Integrator::new(pot, damping, Scheme::VelocityVerlet, 0.05, 0.3, state).unwrap();
+    integ.recompute_forces();
+    let s = integ.state();
+    let mut want = vec![Vec2::zeros(); n];
+    let sums = pair_forces(
+        &s.particles,
+        integ.neighbour_list(),
+        &pot,
+        &damping,
+        &s.boundary,
+        &mut want,
+    );
+    assert!(sums.interacting > n as u64, "too few pairs: {sums:?}");
+    let scale = want.iter().map(|f| f.norm()).fold(0.0, f64::max);
+    assert!(scale > 0.0);
+    for (i, (got, want)) in s.force.iter().zip(&want).enumerate() {
+        assert!(
+            (got - want).norm() <= 1e-12 * scale,
+            "disk {i}: kernel {got:?}, plain loop {want:?}"
+        );
+    }
+}
+
+#[test]
+fn vectorised_kernel_matches_the_plain_loop() {
+    check_kernel_matches_plain_loop(OverlapDamping { b: 2.0 }, 21);
+    check_kernel_matches_plain_loop(FullRangeDamping { b: 0.7 }, 22);
+    check_kernel_matches_plain_loop(NoDamping, 23);
 }

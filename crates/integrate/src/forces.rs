@@ -36,14 +36,13 @@ impl PairSums {
     }
 }
 
-/// Forces on all particles from the pair potential and the pair damping,
-/// written into `force` (overwritten). Returns the pair sums when `OBSERVE`.
+/// Forces from the potential and the damping at the current positions and
+/// peculiar velocities, written into `force` (overwritten), and the pair sums.
 ///
-/// The plain loop, kept as the slow twin of the integrator's blocked kernel
-/// (`kernel::pair_pass`): it skips pairs beyond their range instead of
-/// masking them.
-#[inline(never)]
-fn pair_loop<P, D, B, const OBSERVE: bool>(
+/// The slow-path entry point for tests, minimisers and observers: the plain
+/// loop, which skips pairs beyond their range. The integrator runs the
+/// blocked, masked kernel of the same arithmetic (`kernel::pair_pass`).
+pub fn pair_forces<P, D, B>(
     particles: &Particles,
     nlist: &NeighbourList,
     potential: &P,
@@ -81,57 +80,16 @@ where
             let w = (ci - vel[j] + boundary.relative_streaming_velocity(dr)).dot(&n);
             let fd = n * (-b * w);
             let f = fc + fd;
-            if OBSERVE {
-                PairSums::add_virial(&mut sums.virial_dissipative, dr, fd);
-                sums.dissipation += b * w * w;
-            }
             fi += f;
             force[j] -= f;
-            if OBSERVE {
-                sums.energy += e.energy;
-                PairSums::add_virial(&mut sums.virial_conservative, dr, fc);
-                sums.interacting += 1;
-                sums.overlapping += u64::from(r < d_ij);
-            }
+            sums.energy += e.energy;
+            PairSums::add_virial(&mut sums.virial_conservative, dr, fc);
+            PairSums::add_virial(&mut sums.virial_dissipative, dr, fd);
+            sums.dissipation += b * w * w;
+            sums.interacting += 1;
+            sums.overlapping += u64::from(r < d_ij);
         }
         force[i] += fi;
     }
     sums
-}
-
-/// Forces from the potential and the damping at the current positions and
-/// peculiar velocities, into `force`. The slow-path entry point for tests,
-/// minimisers and observers: the plain loop. The integrator runs the blocked
-/// kernel of the same arithmetic.
-pub fn pair_forces<P, D, B>(
-    particles: &Particles,
-    nlist: &NeighbourList,
-    potential: &P,
-    damping: &D,
-    boundary: &B,
-    force: &mut [Vec2],
-) -> PairSums
-where
-    P: PairPotential,
-    D: PairDamping,
-    B: Boundary,
-{
-    pair_loop::<P, D, B, true>(particles, nlist, potential, damping, boundary, force)
-}
-
-/// [`pair_forces`] without gathering the pair sums: the kernel as the
-/// integrator runs it on steps that are not observed (for benchmarks).
-pub fn pair_forces_unobserved<P, D, B>(
-    particles: &Particles,
-    nlist: &NeighbourList,
-    potential: &P,
-    damping: &D,
-    boundary: &B,
-    force: &mut [Vec2],
-) where
-    P: PairPotential,
-    D: PairDamping,
-    B: Boundary,
-{
-    pair_loop::<P, D, B, false>(particles, nlist, potential, damping, boundary, force);
 }

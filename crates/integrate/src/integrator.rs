@@ -181,6 +181,16 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         &self.nlist
     }
 
+    /// Recomputes the forces at the current positions and velocities with
+    /// the step's own pair pass (conservative force plus the damping at the
+    /// current velocities), without advancing and without gathering pair
+    /// sums: the kernel alone, for benchmarks.
+    pub fn recompute_forces(&mut self) {
+        self.scratch.acc.iter_mut().for_each(|f| *f = Vec2::zeros());
+        self.pair_pass::<false, false>();
+        std::mem::swap(&mut self.state.force, &mut self.scratch.acc);
+    }
+
     /// Work counters.
     pub fn info(&self) -> StepInfo {
         self.info
