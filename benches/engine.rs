@@ -105,7 +105,12 @@ fn bench(c: &mut Criterion) {
 
 criterion_group! {
     name = benches;
-    config = Criterion::default().sample_size(10).measurement_time(std::time::Duration::from_secs(3));
+    // No plots: the workspace's plotters is built with ab_glyph (for the
+    // figures), under which criterion's plotting finds no font and panics.
+    config = Criterion::default()
+        .sample_size(10)
+        .measurement_time(std::time::Duration::from_secs(3))
+        .without_plots();
     targets = bench
 }
 criterion_main!(benches);
