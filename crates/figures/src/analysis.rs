@@ -302,8 +302,13 @@ pub struct CurveFits {
     pub decreasing_branches: Vec<[f64; 2]>,
 }
 
-/// Fits Herschel-Bulkley, and the fluidity model (u > 0) or Bagnold (u = 0)
-/// in log residuals weighted by the errors.
+/// Rates up to which Bagnold's `eta gammadot^2` is fitted (u = 0): above
+/// about 3e-3 the disks' softness bends the flow curve below slope 2.
+pub const BAGNOLD_MAX_RATE: f64 = 1e-3;
+
+/// Fits Herschel-Bulkley, and the fluidity model (u > 0) or Bagnold (u = 0,
+/// on the rates up to [`BAGNOLD_MAX_RATE`]) in log residuals weighted by the
+/// errors.
 pub fn fit_flow_curve(c: &Curve) -> CurveFits {
     let data = c.stress_data();
     // A model that cannot follow the data (Herschel-Bulkley on a
@@ -316,7 +321,8 @@ pub fn fit_flow_curve(c: &Curve) -> CurveFits {
             d.len()
         )
     };
-    let fit = |model: &dyn rheo_models::CurveModel, name: &str| match &data {
+    let fit = |model: &dyn rheo_models::CurveModel, name: &str, data: &Option<CurveData>| match data
+    {
         None => Fitted::skipped("no rate with sigma > 0"),
         Some(d) if d.len() < MIN_FIT_POINTS => Fitted::skipped(few(d)),
         Some(d) => match fit_curve(model, d, &opts) {
@@ -324,13 +330,23 @@ pub fn fit_flow_curve(c: &Curve) -> CurveFits {
             Err(e) => Fitted::skipped(format!("fit failed: {e}")),
         },
     };
-    let herschel_bulkley = fit(&HerschelBulkley, "herschel-bulkley");
+    let herschel_bulkley = fit(&HerschelBulkley, "herschel-bulkley", &data);
     let (fluidity, bagnold) = if c.u > 0.0 {
-        (fit(&Fluidity, "fluidity"), Fitted::skipped("u > 0"))
+        (fit(&Fluidity, "fluidity", &data), Fitted::skipped("u > 0"))
     } else {
+        // Bagnold holds where the disks' softness does not matter yet.
+        let slow = Curve {
+            points: c
+                .points
+                .iter()
+                .filter(|p| p.gammadot <= BAGNOLD_MAX_RATE)
+                .cloned()
+                .collect(),
+            ..c.clone()
+        };
         (
             Fitted::skipped("u = 0: no attraction, tau = c/u is infinite"),
-            fit(&Bagnold, "bagnold"),
+            fit(&Bagnold, "bagnold", &slow.stress_data()),
         )
     };
     let decreasing_branches = data
@@ -403,4 +419,42 @@ pub fn low_rate(c: &Curve) -> Option<LowRate> {
         z0: lo.z,
         z0_err: lo.z_err,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A repulsive curve that is Bagnold, `2 gammadot^2`, up to 1e-3 and
+    /// softer above (slope 1.3): the Bagnold fit sees only the Bagnold part.
+    #[test]
+    fn bagnold_is_fitted_below_the_softness_crossover() {
+        let points = [1e-5, 3e-5, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2]
+            .iter()
+            .map(|&g: &f64| {
+                let sigma = if g <= 1e-3 {
+                    2.0 * g * g
+                } else {
+                    2.0 * 1e-6 * (g / 1e-3).powf(1.3)
+                };
+                RatePoint {
+                    gammadot: g,
+                    sigma,
+                    sigma_err: 0.02 * sigma,
+                    z: 0.0,
+                    z_err: 0.0,
+                }
+            })
+            .collect();
+        let curve = Curve {
+            phi: 0.8,
+            u: 0.0,
+            points,
+        };
+        let fits = fit_flow_curve(&curve);
+        let bagnold = fits.bagnold.fit().expect("Bagnold fitted");
+        assert_eq!(bagnold.n_points, 5);
+        let eta = bagnold.params["eta"];
+        assert!((eta - 2.0).abs() < 1e-6, "eta = {eta}");
+    }
 }

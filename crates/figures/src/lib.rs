@@ -3,7 +3,7 @@
 //!
 //! | file stem | figure |
 //! |---|---|
-//! | `fig1a_flow_curves_fixed_phi` | `sigma` against `gammadot`, one curve per `u` at one `phi`; fluidity-model (u > 0) or Bagnold (u = 0) fits solid, Herschel-Bulkley dashed |
+//! | `fig1a_flow_curves_fixed_phi` | `sigma` against `gammadot`, one curve per `u` at one `phi`; fluidity-model (u > 0) or Bagnold (u = 0, fitted up to `BAGNOLD_MAX_RATE`) fits solid, Herschel-Bulkley dashed |
 //! | `fig1b_flow_curves_fixed_u` | the same, one curve per `phi` at one `u` |
 //! | `fig2_yield_stress` | `sigma_y` against `phi` per `u`, with the repulsive law `A (phi - phi_J)^alpha` fitted to `u = 0` |
 //! | `fig3a_z_fixed_phi`, `fig3b_z_fixed_u` | `z` against `gammadot` (the sets of figure 1), with `z_iso = 4` |

@@ -121,6 +121,66 @@ impl Plot {
     }
 }
 
+/// A corner of the plot area, for the legend.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Corner {
+    UpperLeft,
+    UpperRight,
+    LowerRight,
+    LowerLeft,
+}
+
+impl Corner {
+    fn position(self) -> SeriesLabelPosition {
+        match self {
+            Corner::UpperLeft => SeriesLabelPosition::UpperLeft,
+            Corner::UpperRight => SeriesLabelPosition::UpperRight,
+            Corner::LowerRight => SeriesLabelPosition::LowerRight,
+            Corner::LowerLeft => SeriesLabelPosition::LowerLeft,
+        }
+    }
+}
+
+impl Plot {
+    /// The corner whose box (40 % of the width, 40 % of the height) holds
+    /// the fewest data points and line points, so that the legend hides as
+    /// little as possible; ties go to the upper left, then clockwise.
+    fn emptiest_corner(&self, x: (f64, f64), y: (f64, f64)) -> Corner {
+        let unit = |v: f64, (lo, hi): (f64, f64), log: bool| {
+            if log {
+                (v.log10() - lo.log10()) / (hi.log10() - lo.log10())
+            } else {
+                (v - lo) / (hi - lo)
+            }
+        };
+        let points = self
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter().map(|&(px, py, _)| (px, py)))
+            .chain(self.lines.iter().flat_map(|l| l.points.iter().copied()));
+        let mut count = [0usize; 4];
+        for (px, py) in points {
+            let (u, v) = (unit(px, x, self.x_log), unit(py, y, self.y_log));
+            if !(u.is_finite() && v.is_finite() && (0.0..=1.0).contains(&u)) {
+                continue;
+            }
+            let (left, right, low, high) = (u < 0.4, u > 0.6, v < 0.4, v > 0.6);
+            count[0] += usize::from(left && high);
+            count[1] += usize::from(right && high);
+            count[2] += usize::from(right && low);
+            count[3] += usize::from(left && low);
+        }
+        let corners = [
+            Corner::UpperLeft,
+            Corner::UpperRight,
+            Corner::LowerRight,
+            Corner::LowerLeft,
+        ];
+        let best = (0..4).min_by_key(|&k| count[k]).unwrap_or(0);
+        corners[best]
+    }
+}
+
 fn span(v: &[f64], log: bool) -> Option<(f64, f64)> {
     let ok: Vec<f64> = v
         .iter()
@@ -179,15 +239,28 @@ fn dispatch<DB: DrawingBackend>(
     (x0, x1): (f64, f64),
     (y0, y1): (f64, f64),
 ) -> Result<(), String> {
+    let legend = plot.emptiest_corner((x0, x1), (y0, y1)).position();
     match (plot.x_log, plot.y_log) {
-        (true, true) => draw(root, plot, (x0..x1).log_scale(), (y0..y1).log_scale()),
-        (true, false) => draw(root, plot, (x0..x1).log_scale(), y0..y1),
-        (false, true) => draw(root, plot, x0..x1, (y0..y1).log_scale()),
-        (false, false) => draw(root, plot, x0..x1, y0..y1),
+        (true, true) => draw(
+            root,
+            plot,
+            (x0..x1).log_scale(),
+            (y0..y1).log_scale(),
+            legend,
+        ),
+        (true, false) => draw(root, plot, (x0..x1).log_scale(), y0..y1, legend),
+        (false, true) => draw(root, plot, x0..x1, (y0..y1).log_scale(), legend),
+        (false, false) => draw(root, plot, x0..x1, y0..y1, legend),
     }
 }
 
-fn draw<DB, X, Y>(root: &DrawingArea<DB, Shift>, plot: &Plot, x: X, y: Y) -> Result<(), String>
+fn draw<DB, X, Y>(
+    root: &DrawingArea<DB, Shift>,
+    plot: &Plot,
+    x: X,
+    y: Y,
+    legend: SeriesLabelPosition,
+) -> Result<(), String>
 where
     DB: DrawingBackend,
     X: AsRangedCoord<Value = f64>,
@@ -297,7 +370,7 @@ where
         .background_style(WHITE.mix(0.85))
         .border_style(RGBColor(180, 180, 180))
         .label_font((FONT, 14))
-        .position(SeriesLabelPosition::UpperLeft)
+        .position(legend)
         .draw()
         .map_err(e)?;
     Ok(())
@@ -315,5 +388,48 @@ fn tick(v: f64) -> String {
     } else {
         let s = format!("{v:.1e}");
         s.replace(".0e", "e")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plot_with(points: Vec<(f64, f64, f64)>, x_log: bool, y_log: bool) -> Plot {
+        Plot {
+            title: String::new(),
+            x_label: String::new(),
+            y_label: String::new(),
+            x_log,
+            y_log,
+            series: vec![Series {
+                label: "data".into(),
+                color: 0,
+                points,
+            }],
+            lines: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn legend_goes_to_the_emptiest_corner() {
+        // A rising log-log curve fills the lower left and the upper right.
+        let rising: Vec<_> = (0..20)
+            .map(|k| {
+                let x = 10f64.powf(-5.0 + 0.2 * k as f64);
+                (x, x * x, 0.0)
+            })
+            .collect();
+        let p = plot_with(rising, true, true);
+        let (x, y) = p.ranges().unwrap();
+        assert_eq!(p.emptiest_corner(x, y), Corner::UpperLeft);
+        // Points crowding the upper left push the legend elsewhere.
+        let crowded: Vec<_> = (0..10)
+            .map(|k| (0.1 + 0.01 * k as f64, 0.9 + 0.005 * k as f64, 0.0))
+            .chain([(1.0, 0.0, 0.0)])
+            .collect();
+        let p = plot_with(crowded, false, false);
+        let (x, y) = p.ranges().unwrap();
+        assert_eq!(p.emptiest_corner(x, y), Corner::UpperRight);
     }
 }
