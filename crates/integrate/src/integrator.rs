@@ -141,7 +141,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         }
         me.rebuild()?;
         if fresh {
-            me.evaluate_explicit();
+            me.evaluate::<true>();
         }
         Ok(me)
     }
@@ -186,9 +186,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
     /// current velocities), without advancing and without gathering pair
     /// sums: the kernel alone, for benchmarks.
     pub fn recompute_forces(&mut self) {
-        self.scratch.acc.iter_mut().for_each(|f| *f = Vec2::zeros());
-        self.pair_pass::<false, false>();
-        std::mem::swap(&mut self.state.force, &mut self.scratch.acc);
+        self.evaluate::<false>();
     }
 
     /// Work counters.
@@ -386,28 +384,15 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         self.rebuild()
     }
 
-    /// Forces (conservative plus damping at the current velocities) and the
-    /// pair sums at the current state.
-    fn evaluate_explicit(&mut self) {
-        let p = &self.state.particles;
-        let (owners, neighbours) = self.nlist.flat();
+    /// Forces (conservative plus damping at the current velocities) into
+    /// `state.force`, and with `OBSERVE` the pair sums, at the current state.
+    fn evaluate<const OBSERVE: bool>(&mut self) {
         self.scratch.acc.iter_mut().for_each(|f| *f = Vec2::zeros());
-        let (sums, _) = kernel::pair_pass::<P, D, B, true, false>(
-            &p.pos,
-            &p.vel,
-            &p.diameter,
-            owners,
-            neighbours,
-            &self.potential,
-            &self.damping,
-            &self.state.boundary,
-            0.5 * self.dt,
-            &mut self.scratch.acc,
-            &mut self.records,
-            &mut self.scratch.block,
-        );
+        let (sums, _) = self.pair_pass::<OBSERVE, false>();
         std::mem::swap(&mut self.state.force, &mut self.scratch.acc);
-        self.sums = sums;
+        if OBSERVE {
+            self.sums = sums;
+        }
     }
 
     /// The error for a state that has turned non-finite: the first

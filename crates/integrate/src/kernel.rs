@@ -155,7 +155,8 @@ pub(crate) struct Drift {
     pub max_disp2: f64,
     /// Largest squared displacement of this step.
     pub max_step2: f64,
-    /// `sum m |c|^2` of the velocities left in `vel` (the solve's scale).
+    /// `sum m |c|^2` of the velocities left in `vel`, the implicit solve's
+    /// scale (0 without `predict`).
     pub norm: f64,
 }
 
@@ -274,7 +275,9 @@ pub(crate) fn kick_drift<B: Boundary>(
             }
             pos[i] = r;
             acc[i] = Vec2::zeros();
-            norm.0[l] += mass[i] * g.norm_squared();
+            if predict {
+                norm.0[l] += mass[i] * g.norm_squared();
+            }
         },
     );
     let max = |a: Lanes| {
@@ -374,7 +377,7 @@ where
 /// `OBSERVE`, returns the pair sums (the dissipative ones at `vel`).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-pub(crate) fn pair_pass<P, D, B, const OBSERVE: bool, const COLLECT: bool>(
+fn pair_pass<P, D, B, const OBSERVE: bool, const COLLECT: bool>(
     pos: &[Vec2],
     vel: &[Vec2],
     diam: &[f64],
