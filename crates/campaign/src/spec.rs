@@ -308,77 +308,75 @@ impl Campaign {
 
 impl Grid {
     fn validate(&self, g: usize, campaign: &Campaign) -> Result<(), CampaignError> {
-        let field = |name: &str| format!("grids[{g}].{name}");
-        let nonempty = |name: &str, len: usize| {
-            if len == 0 {
-                Err(CampaignError::invalid(
-                    field(name),
-                    "[]",
-                    "at least one value",
-                ))
-            } else {
-                Ok(())
-            }
-        };
-        nonempty("gammadot", self.gammadot.len())?;
-        for (i, &r) in self.gammadot.iter().enumerate() {
-            if !(r.is_finite() && r > 0.0) {
-                return Err(CampaignError::invalid(
-                    format!("grids[{g}].gammadot[{i}]"),
-                    r,
-                    "finite and > 0 (a sheared run needs a positive rate)",
-                ));
-            }
-        }
+        check_list(
+            g,
+            "gammadot",
+            &self.gammadot,
+            |r| r.is_finite() && r > 0.0,
+            "finite and > 0 (a sheared run needs a positive rate)",
+        )?;
         if let Some(phi) = &self.phi {
-            nonempty("phi", phi.len())?;
-            for (i, &p) in phi.iter().enumerate() {
-                if !(p.is_finite() && p > 0.0 && p <= 1.2) {
-                    return Err(CampaignError::invalid(
-                        format!("grids[{g}].phi[{i}]"),
-                        p,
-                        "0 < phi <= 1.2",
-                    ));
-                }
-            }
+            check_list(
+                g,
+                "phi",
+                phi,
+                |p| p.is_finite() && p > 0.0 && p <= 1.2,
+                "0 < phi <= 1.2",
+            )?;
         }
         if let Some(u) = &self.u {
-            nonempty("u", u.len())?;
-            if !matches!(
-                campaign.base.potential,
-                PotentialSpec::HarmonicAttractive { .. }
-            ) {
+            if !u.is_empty()
+                && !matches!(
+                    campaign.base.potential,
+                    PotentialSpec::HarmonicAttractive { .. }
+                )
+            {
                 return Err(CampaignError::invalid(
-                    field("u"),
+                    format!("grids[{g}].u"),
                     format!("{u:?}"),
                     "no u list unless base.potential is HarmonicAttractive (the only potential with a u)",
                 ));
             }
-            for (i, &x) in u.iter().enumerate() {
-                if !(x.is_finite() && (0.0..=0.5).contains(&x)) {
-                    return Err(CampaignError::invalid(
-                        format!("grids[{g}].u[{i}]"),
-                        x,
-                        "0 <= u <= 0.5",
-                    ));
-                }
-            }
+            check_list(
+                g,
+                "u",
+                u,
+                |x| x.is_finite() && (0.0..=0.5).contains(&x),
+                "0 <= u <= 0.5",
+            )?;
         }
         if let Some(n) = &self.n {
-            nonempty("n", n.len())?;
-            for (i, &x) in n.iter().enumerate() {
-                if x < 2 {
-                    return Err(CampaignError::invalid(
-                        format!("grids[{g}].n[{i}]"),
-                        x,
-                        "an integer >= 2",
-                    ));
-                }
-            }
+            check_list(g, "n", n, |x| x >= 2, "an integer >= 2")?;
         }
         if let Some(s) = &self.seeds {
-            nonempty("seeds", s.len())?;
+            check_list(g, "seeds", s, |_| true, "")?;
         }
         Ok(())
+    }
+}
+
+/// Checks the list `grids[g].name`: at least one value, each `ok`
+/// (else the error names the element, its value and `allowed`).
+fn check_list<T: Copy + std::fmt::Display>(
+    g: usize,
+    name: &str,
+    values: &[T],
+    ok: impl Fn(T) -> bool,
+    allowed: &str,
+) -> Result<(), CampaignError> {
+    if values.is_empty() {
+        return Err(CampaignError::invalid(
+            format!("grids[{g}].{name}"),
+            "[]",
+            "at least one value",
+        ));
+    }
+    match values.iter().position(|&x| !ok(x)) {
+        Some(i) => Err(CampaignError::invalid(
+            format!("grids[{g}].{name}[{i}]"),
+            values[i],
+            allowed,
+        )),
+        None => Ok(()),
     }
 }
