@@ -126,9 +126,12 @@ pub(crate) fn for_lanes(n: usize, mut f: impl FnMut(usize, usize)) {
     let full = n & !3;
     let mut i = 0;
     while i < full {
-        for l in 0..4 {
-            f(i + l, l);
-        }
+        // Spelled out: the lane indices are constants, so the per-lane
+        // accumulators stay in registers.
+        f(i, 0);
+        f(i + 1, 1);
+        f(i + 2, 2);
+        f(i + 3, 3);
         i += 4;
     }
     while i < n {
@@ -486,8 +489,11 @@ fn compute<P, D, B, const OBSERVE: bool, const COLLECT: bool>(
         let range = potential.range(d_ij);
         let inside = r2 < range * range;
         let r = r2.sqrt();
-        let n = dr * (1.0 / r);
-        let e = potential.eval(r, d_ij);
+        // One division gives both inverses (a division costs as much as
+        // the rest of the pair's arithmetic).
+        let inv_rd = 1.0 / (r * d_ij);
+        let n = dr * (d_ij * inv_rd);
+        let e = potential.eval_with_inverse(r, d_ij, r * inv_rd);
         let b = if inside {
             damping.coefficient(r, d_ij, range)
         } else {

@@ -70,7 +70,12 @@ impl PairPotential for HarmonicAttractive {
 
     #[inline(always)]
     fn eval(&self, r: f64, d_ij: f64) -> PairEval {
-        let x = r / d_ij;
+        self.eval_with_inverse(r, d_ij, 1.0 / d_ij)
+    }
+
+    #[inline(always)]
+    fn eval_with_inverse(&self, r: f64, _d_ij: f64, inv_d_ij: f64) -> PairEval {
+        let x = r * inv_d_ij;
         let u = self.u;
         let inner = x < 1.0 + u;
         let outer = x < 1.0 + 2.0 * u;
@@ -80,7 +85,7 @@ impl PairPotential for HarmonicAttractive {
         let energy = if inner { s * s - 2.0 * u * u } else { -s * s };
         PairEval {
             energy: mask * self.eps * energy,
-            force: mask * 2.0 * self.eps / d_ij * s,
+            force: mask * 2.0 * self.eps * inv_d_ij * s,
         }
     }
 

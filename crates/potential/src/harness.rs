@@ -15,7 +15,8 @@
 //!   from the kinks the potential declares;
 //! - energy and force continuous across every kink;
 //! - energy and force exactly zero at and beyond `range(d_ij)`;
-//! - every value finite.
+//! - every value finite;
+//! - [`PairPotential::eval_with_inverse`] agrees with `eval` to rounding.
 
 use crate::PairPotential;
 
@@ -69,6 +70,25 @@ pub enum HarnessFailure {
         energy: f64,
         /// Force found.
         force: f64,
+    },
+    /// `eval_with_inverse(r, d_ij, 1 / d_ij)` differs from `eval(r, d_ij)`
+    /// by more than rounding.
+    #[error(
+        "eval_with_inverse disagrees with eval at r = {r} (d_ij = {d_ij}): force {force} vs {force_with_inverse}, energy {energy} vs {energy_with_inverse}"
+    )]
+    InverseDisagrees {
+        /// Distance.
+        r: f64,
+        /// Contact distance.
+        d_ij: f64,
+        /// Force from `eval`.
+        force: f64,
+        /// Force from `eval_with_inverse`.
+        force_with_inverse: f64,
+        /// Energy from `eval`.
+        energy: f64,
+        /// Energy from `eval_with_inverse`.
+        energy_with_inverse: f64,
     },
     /// A NaN or infinity.
     #[error("non-finite value at r = {r} (d_ij = {d_ij}): energy {energy}, force {force}")]
@@ -243,16 +263,30 @@ pub fn check_potential<P: PairPotential>(
 
 fn finite<P: PairPotential>(pot: &P, r: f64, d_ij: f64) -> Result<crate::PairEval, HarnessFailure> {
     let e = pot.eval(r, d_ij);
-    if e.energy.is_finite() && e.force.is_finite() {
-        Ok(e)
-    } else {
-        Err(HarnessFailure::NonFinite {
+    if !(e.energy.is_finite() && e.force.is_finite()) {
+        return Err(HarnessFailure::NonFinite {
             r,
             d_ij,
             energy: e.energy,
             force: e.force,
-        })
+        });
     }
+    // `r / d_ij` and `r * (1 / d_ij)` differ by an ulp of `x = r / d_ij`,
+    // which moves the force by about `stiffness * r * ulp`.
+    let w = pot.eval_with_inverse(r, d_ij, 1.0 / d_ij);
+    let f_tol = 16.0 * f64::EPSILON * (e.force.abs() + pot.stiffness(d_ij) * r);
+    let e_tol = 16.0 * f64::EPSILON * (e.energy.abs() + (e.force.abs() + f_tol) * r);
+    if !((w.force - e.force).abs() <= f_tol && (w.energy - e.energy).abs() <= e_tol) {
+        return Err(HarnessFailure::InverseDisagrees {
+            r,
+            d_ij,
+            force: e.force,
+            force_with_inverse: w.force,
+            energy: e.energy,
+            energy_with_inverse: w.energy,
+        });
+    }
+    Ok(e)
 }
 
 #[cfg(test)]
@@ -275,6 +309,44 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// An `eval_with_inverse` that forgets a factor is caught, though `eval`
+    /// alone is right.
+    #[derive(Debug, Clone, Copy)]
+    struct InverseOff(crate::HarmonicAttractive);
+
+    impl PairPotential for InverseOff {
+        fn range(&self, d_ij: f64) -> f64 {
+            self.0.range(d_ij)
+        }
+        fn eval(&self, r: f64, d_ij: f64) -> PairEval {
+            self.0.eval(r, d_ij)
+        }
+        fn eval_with_inverse(&self, r: f64, d_ij: f64, inv_d_ij: f64) -> PairEval {
+            let e = self.0.eval_with_inverse(r, d_ij, inv_d_ij);
+            PairEval {
+                force: e.force * d_ij,
+                ..e
+            }
+        }
+        fn kinks(&self, d_ij: f64) -> Vec<f64> {
+            self.0.kinks(d_ij)
+        }
+        fn stiffness(&self, d_ij: f64) -> f64 {
+            self.0.stiffness(d_ij)
+        }
+    }
+
+    #[test]
+    fn a_wrong_eval_with_inverse_is_caught() {
+        let p = InverseOff(crate::HarmonicAttractive::new(2e-4).unwrap());
+        let at_one = check_potential(&p, &[1.0]);
+        assert!(at_one.is_ok(), "d = 1: the factor is 1: {at_one:?}");
+        assert!(matches!(
+            check_potential(&p, &[1.4]),
+            Err(HarnessFailure::InverseDisagrees { .. })
+        ));
     }
 
     /// ... without swallowing a small error: a force 1e-4 too large close to

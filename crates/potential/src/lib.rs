@@ -45,6 +45,15 @@ pub trait PairPotential: Copy + Send + Sync + std::fmt::Debug {
     /// Energy and force at distance `r > 0`. Must return zeros for `r >= range(d_ij)`.
     fn eval(&self, r: f64, d_ij: f64) -> PairEval;
 
+    /// [`PairPotential::eval`] given also `inv_d_ij = 1 / d_ij`, which the
+    /// pair kernel gets from the same division as `1 / r`. Override it when
+    /// the inverse saves a division; it must agree with `eval` to rounding.
+    #[inline(always)]
+    fn eval_with_inverse(&self, r: f64, d_ij: f64, inv_d_ij: f64) -> PairEval {
+        let _ = inv_d_ij;
+        self.eval(r, d_ij)
+    }
+
     /// Distances (for contact distance `d_ij`) where the force is not smooth.
     /// The harness checks continuity there and keeps finite differences away.
     fn kinks(&self, d_ij: f64) -> Vec<f64> {
