@@ -121,6 +121,9 @@ pub struct IntegratorSpec {
     pub scheme: Scheme,
     /// Neighbour-list skin (units of `d_s`).
     pub skin: f64,
+    /// Relative tolerance of the `ImplicitDamping` solve: the end-of-step
+    /// velocities are right to this fraction, in the kinetic-energy norm.
+    pub solve_tolerance: f64,
 }
 
 impl Default for IntegratorSpec {
@@ -129,6 +132,7 @@ impl Default for IntegratorSpec {
             dt: 0.1,
             scheme: Scheme::default(),
             skin: 0.3,
+            solve_tolerance: rheodisk_integrate::DEFAULT_SOLVE_TOLERANCE,
         }
     }
 }
@@ -343,6 +347,15 @@ impl RunConfig {
             ));
         }
         check_positive("integrator.skin", self.integrator.skin)?;
+        let tol = self.integrator.solve_tolerance;
+        let max_tol = rheodisk_integrate::MAX_SOLVE_TOLERANCE;
+        if !(tol > 0.0 && tol <= max_tol) {
+            return Err(E::out_of_range(
+                "integrator.solve_tolerance",
+                tol,
+                format!("0 < solve_tolerance <= {max_tol}"),
+            ));
+        }
         let r = &self.run;
         check_positive("run.strain", r.strain)?;
         check_positive("run.sample_every", r.sample_every)?;

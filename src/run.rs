@@ -40,6 +40,7 @@ impl RunConfig {
             .dt(self.integrator.dt)
             .scheme(self.integrator.scheme)
             .skin(self.integrator.skin)
+            .solve_tolerance(self.integrator.solve_tolerance)
             .relax(self.relax)
             .mass(self.system.mass)
             .sample_every_steps(self.steps_per_sample());

@@ -108,6 +108,7 @@ impl Simulation {
             dt: 0.1,
             scheme: Scheme::default(),
             skin: 0.3,
+            solve_tolerance: rheodisk_integrate::DEFAULT_SOLVE_TOLERANCE,
             relax: None,
             mass: 1.0,
             steps_per_sample: 100,
@@ -181,6 +182,7 @@ pub struct SimulationBuilder<P, D> {
     dt: f64,
     scheme: Scheme,
     skin: f64,
+    solve_tolerance: f64,
     relax: Option<FireParams>,
     mass: f64,
     steps_per_sample: u64,
@@ -223,6 +225,7 @@ impl<P: PairPotential + 'static, D: PairDamping + 'static> SimulationBuilder<P, 
             dt: self.dt,
             scheme: self.scheme,
             skin: self.skin,
+            solve_tolerance: self.solve_tolerance,
             relax: self.relax,
             mass: self.mass,
             steps_per_sample: self.steps_per_sample,
@@ -252,6 +255,13 @@ impl<P: PairPotential + 'static, D: PairDamping + 'static> SimulationBuilder<P, 
     /// Neighbour-list skin.
     pub fn skin(mut self, skin: f64) -> Self {
         self.skin = skin;
+        self
+    }
+
+    /// Relative tolerance of the implicit damping solve (see
+    /// [`Integrator::with_solve_tolerance`]).
+    pub fn solve_tolerance(mut self, tolerance: f64) -> Self {
+        self.solve_tolerance = tolerance;
         self
     }
 
@@ -369,7 +379,8 @@ impl<P: PairPotential + 'static, D: PairDamping + 'static> SimulationBuilder<P, 
             self.dt,
             self.skin,
             state,
-        )?;
+        )?
+        .with_solve_tolerance(self.solve_tolerance)?;
         Ok(Simulation {
             dynamics: Box::new(integrator),
             observers: self.observers,

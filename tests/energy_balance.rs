@@ -59,6 +59,7 @@
 //! short window (strain 1.5): their plain ratios are noisy (0.7-1 %), the
 //! closed balance is not, and only the latter is asserted for them.
 
+use rheodisk::integrate::DEFAULT_SOLVE_TOLERANCE;
 use rheodisk::{
     FireParams, HarmonicAttractive, OverlapDamping, Packing, Sample, Scheme, Simulation,
 };
@@ -122,7 +123,20 @@ impl Balance {
 
 /// Runs `strain` from `state` with `scheme` and `dt`, sampling every step.
 fn measure(state: &serde_json::Value, rate: f64, scheme: Scheme, dt: f64, strain: f64) -> Balance {
+    measure_with_tolerance(state, rate, scheme, dt, strain, DEFAULT_SOLVE_TOLERANCE)
+}
+
+/// [`measure`] with the implicit solve's tolerance given.
+fn measure_with_tolerance(
+    state: &serde_json::Value,
+    rate: f64,
+    scheme: Scheme,
+    dt: f64,
+    strain: f64,
+    tolerance: f64,
+) -> Balance {
     let mut sim = Simulation::builder()
+        .solve_tolerance(tolerance)
         .potential(HarmonicAttractive::new(U).unwrap())
         .damping(OverlapDamping { b: B })
         .shear_rate(rate)
@@ -228,6 +242,31 @@ fn implicit_damping_balances_at_default_dt_gammadot_1e_2() {
 #[test]
 fn implicit_damping_balances_at_default_dt_gammadot_1e_3() {
     default_scheme_balances(state_slow(), 1e-3, 6.0);
+}
+
+/// The default solve tolerance is tight enough: the closed balance at
+/// gammadot = 1e-2 moves by less than 0.05 % against a solve a thousand
+/// times tighter, while a solve stopped at 10 % moves it by more.
+/// Measured: 1.0019 at 1e-3, 1.0018 at 1e-6, 0.827 at 0.1.
+#[test]
+fn default_solve_tolerance_does_not_move_the_balance() {
+    let at = |tol: f64| {
+        let b = measure_with_tolerance(state_fast(), 1e-2, Scheme::ImplicitDamping, 0.1, 3.0, tol);
+        report(
+            &format!("gammadot 1e-2 ImplicitDamping dt 0.1 solve tolerance {tol:e}"),
+            &b,
+        );
+        b.closed
+    };
+    let (default, tight, loose) = (at(DEFAULT_SOLVE_TOLERANCE), at(1e-6), at(0.1));
+    assert!(
+        (default - tight).abs() <= 5e-4,
+        "closed balance {default:.5} at the default tolerance, {tight:.5} at 1e-6"
+    );
+    assert!(
+        (loose - tight).abs() > 5e-4,
+        "a 10 % solve should show: closed balance {loose:.5} at 0.1, {tight:.5} at 1e-6"
+    );
 }
 
 /// Checks the Velocity Verlet gap over a dt ladder: several % at dt = 0.1,

@@ -38,6 +38,9 @@ pub struct BenchArgs {
     /// Damping scheme: implicit (default) or verlet.
     #[arg(long, default_value = "implicit")]
     scheme: String,
+    /// Relative tolerance of the implicit damping solve.
+    #[arg(long, default_value_t = rheodisk::integrate::DEFAULT_SOLVE_TOLERANCE)]
+    solve_tolerance: f64,
     /// Seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -71,6 +74,7 @@ fn measure(a: &BenchArgs, threads: usize) -> Result<()> {
         .dt(a.dt)
         .scheme(scheme)
         .skin(a.skin)
+        .solve_tolerance(a.solve_tolerance)
         .relax(Some(rheodisk::FireParams {
             force_tolerance: 1e-4,
             max_steps: 2000,
@@ -88,7 +92,7 @@ fn measure(a: &BenchArgs, threads: usize) -> Result<()> {
     let rebuilds = (after.rebuilds - before.rebuilds) as f64 * 1000.0 / a.steps as f64;
     let iters = (after.solver_iterations - before.solver_iterations) as f64 / a.steps as f64;
     println!(
-        "rheodisk bench: N={} phi={} u={} gammadot={} dt={} scheme={} skin={} threads={} steps={}: {:.1} ns/atom-step, {:.0} steps/s, {:.2} rebuilds/1000 steps, {:.2} solver iterations/step, peak RSS {} ({:.0} B/particle), {}",
+        "rheodisk bench: N={} phi={} u={} gammadot={} dt={} scheme={} skin={} solve_tolerance={} threads={} steps={}: {:.1} ns/atom-step, {:.0} steps/s, {:.2} rebuilds/1000 steps, {:.2} solver iterations/step, peak RSS {} ({:.0} B/particle), {}",
         a.n,
         a.phi,
         a.u,
@@ -96,6 +100,7 @@ fn measure(a: &BenchArgs, threads: usize) -> Result<()> {
         a.dt,
         a.scheme,
         a.skin,
+        a.solve_tolerance,
         threads,
         a.steps,
         ns,

@@ -48,6 +48,16 @@ pub enum IntegrateError {
         /// Relative residual reached.
         residual: f64,
     },
+    /// A setting outside its allowed range.
+    #[error("{name} = {value} is not allowed: {allowed}")]
+    BadSetting {
+        /// The setting's name.
+        name: &'static str,
+        /// The value given.
+        value: f64,
+        /// What is allowed.
+        allowed: &'static str,
+    },
     /// Particle arrays of different lengths or an empty system.
     #[error("inconsistent particle arrays: {what}")]
     BadState {

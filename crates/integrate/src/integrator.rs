@@ -49,9 +49,11 @@ pub struct StepInfo {
     pub solver_iterations: u64,
 }
 
-/// Relative residual at which the implicit damping solve stops:
-/// `|r|_{M^-1} <= SOLVE_TOLERANCE |c|_M`.
-const SOLVE_TOLERANCE: f64 = 1e-4;
+/// Default relative residual at which the implicit damping solve stops:
+/// `|r|_{M^-1} <= tolerance |c|_M` (see [`Integrator::with_solve_tolerance`]).
+pub const DEFAULT_SOLVE_TOLERANCE: f64 = 1e-3;
+/// Largest solve tolerance accepted.
+pub const MAX_SOLVE_TOLERANCE: f64 = 0.1;
 /// Steps between re-sorts of the disks into cell order. The re-sort happens
 /// at the start of every step whose count is a multiple of this, so a
 /// resumed run re-sorts at the same steps as one that never stopped.
@@ -66,6 +68,8 @@ pub struct Integrator<P, D, B> {
     damping: D,
     scheme: Scheme,
     dt: f64,
+    /// Relative tolerance of the implicit damping solve.
+    solve_tolerance: f64,
     state: State<B>,
     nlist: NeighbourList,
     /// Peculiar displacement since the last list build.
@@ -125,6 +129,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
             damping,
             scheme,
             dt,
+            solve_tolerance: DEFAULT_SOLVE_TOLERANCE,
             state,
             nlist,
             displacement: vec![Vec2::zeros(); n],
@@ -144,6 +149,22 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
             me.evaluate::<true>();
         }
         Ok(me)
+    }
+
+    /// Sets the relative tolerance of the implicit damping solve (default
+    /// [`DEFAULT_SOLVE_TOLERANCE`]): the solve stops when the residual's
+    /// `M^-1` norm is at most `tolerance` times the velocity's `M` norm.
+    /// `VelocityVerlet` has no solve and ignores it.
+    pub fn with_solve_tolerance(mut self, tolerance: f64) -> Result<Self, IntegrateError> {
+        if !(tolerance > 0.0 && tolerance <= MAX_SOLVE_TOLERANCE) {
+            return Err(IntegrateError::BadSetting {
+                name: "solve_tolerance",
+                value: tolerance,
+                allowed: "0 < solve_tolerance <= MAX_SOLVE_TOLERANCE (0.1)",
+            });
+        }
+        self.solve_tolerance = tolerance;
+        Ok(self)
     }
 
     /// The evolving state.
@@ -287,7 +308,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
                 force: &mut self.state.force,
                 h,
                 scale: drift.norm,
-                tol: SOLVE_TOLERANCE,
+                tol: self.solve_tolerance,
                 max_iterations: SOLVE_MAX_ITERATIONS,
             });
             self.info.solver_iterations += solved.iterations as u64;

@@ -23,7 +23,9 @@ mod particles;
 pub use damping::{FullRangeDamping, NoDamping, OverlapDamping, PairDamping};
 pub use error::IntegrateError;
 pub use forces::PairSums;
-pub use integrator::{Integrator, Scheme, State, StepInfo};
+pub use integrator::{
+    DEFAULT_SOLVE_TOLERANCE, Integrator, MAX_SOLVE_TOLERANCE, Scheme, State, StepInfo,
+};
 pub use particles::Particles;
 
 pub use rheodisk_boundary::Vec2;
