@@ -42,6 +42,9 @@ fn prepared(n: usize, phi: f64, scheme: Scheme) -> Engine {
     engine
 }
 
+/// Steps per timed iteration of the whole-step benchmarks.
+const STEPS_PER_ITER: usize = 10;
+
 fn sizes() -> Vec<usize> {
     let max: usize = std::env::var("RHEODISK_BENCH_MAX_N")
         .ok()
@@ -88,17 +91,27 @@ fn bench(c: &mut Criterion) {
         }
         rebuild.finish();
 
+        // One thread, and all cores: batches of STEPS_PER_ITER steps (the
+        // team of threads lives for one batch, as in a run between samples).
+        let all = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let mut team_sizes = vec![1];
+        if all > 1 {
+            team_sizes.push(all);
+        }
         for scheme in [Scheme::ImplicitDamping, Scheme::VelocityVerlet] {
-            let mut step = c.benchmark_group(format!("step/{scheme:?}/phi={phi}"));
-            for n in sizes() {
-                let mut engine = prepared(n, phi, scheme);
-                step.throughput(Throughput::Elements(n as u64));
-                step.bench_function(BenchmarkId::from_parameter(n), |b| {
-                    b.iter(|| engine.step(false).unwrap());
-                });
-                black_box(engine.state().boundary.strain());
+            for &threads in &team_sizes {
+                let mut step =
+                    c.benchmark_group(format!("step/{scheme:?}/phi={phi}/threads={threads}"));
+                for n in sizes() {
+                    let mut engine = prepared(n, phi, scheme).with_threads(threads).unwrap();
+                    step.throughput(Throughput::Elements((n * STEPS_PER_ITER) as u64));
+                    step.bench_function(BenchmarkId::from_parameter(n), |b| {
+                        b.iter(|| engine.run(STEPS_PER_ITER as u64, false).unwrap());
+                    });
+                    black_box(engine.state().boundary.strain());
+                }
+                step.finish();
             }
-            step.finish();
         }
     }
 }

@@ -124,6 +124,9 @@ pub struct IntegratorSpec {
     /// Relative tolerance of the `ImplicitDamping` solve: the end-of-step
     /// velocities are right to this fraction, in the kinetic-energy norm.
     pub solve_tolerance: f64,
+    /// Threads each step runs on. A performance setting only: the run gives
+    /// the same bits for any number.
+    pub threads: usize,
 }
 
 impl Default for IntegratorSpec {
@@ -133,6 +136,7 @@ impl Default for IntegratorSpec {
             scheme: Scheme::default(),
             skin: 0.3,
             solve_tolerance: rheodisk_integrate::DEFAULT_SOLVE_TOLERANCE,
+            threads: 1,
         }
     }
 }
@@ -347,6 +351,13 @@ impl RunConfig {
             ));
         }
         check_positive("integrator.skin", self.integrator.skin)?;
+        if self.integrator.threads == 0 {
+            return Err(E::out_of_range(
+                "integrator.threads",
+                0.0,
+                "threads >= 1".to_owned(),
+            ));
+        }
         let tol = self.integrator.solve_tolerance;
         let max_tol = rheodisk_integrate::MAX_SOLVE_TOLERANCE;
         if !(tol > 0.0 && tol <= max_tol) {

@@ -41,6 +41,7 @@ impl RunConfig {
             .scheme(self.integrator.scheme)
             .skin(self.integrator.skin)
             .solve_tolerance(self.integrator.solve_tolerance)
+            .threads(self.integrator.threads)
             .relax(self.relax)
             .mass(self.system.mass)
             .sample_every_steps(self.steps_per_sample());

@@ -17,6 +17,9 @@ use serde::de::DeserializeOwned;
 pub trait Dynamics: Send {
     /// Advances one step; with `observe`, gathers the pair sums at its end.
     fn step(&mut self, observe: bool) -> Result<(), IntegrateError>;
+    /// Advances `steps` steps, the last one observing when `observe_last`
+    /// (a batch: the integrator's threads stay up through it).
+    fn run(&mut self, steps: u64, observe_last: bool) -> Result<(), IntegrateError>;
     /// The current state for observers (pair sums of the last observed step).
     fn snapshot(&self) -> Snapshot<'_>;
     /// The evolving state, serialised exactly (for checkpoints).
@@ -39,6 +42,10 @@ where
 {
     fn step(&mut self, observe: bool) -> Result<(), IntegrateError> {
         Integrator::step(self, observe)
+    }
+
+    fn run(&mut self, steps: u64, observe_last: bool) -> Result<(), IntegrateError> {
+        Integrator::run(self, steps, observe_last)
     }
 
     fn snapshot(&self) -> Snapshot<'_> {
@@ -109,6 +116,7 @@ impl Simulation {
             scheme: Scheme::default(),
             skin: 0.3,
             solve_tolerance: rheodisk_integrate::DEFAULT_SOLVE_TOLERANCE,
+            threads: 1,
             relax: None,
             mass: 1.0,
             steps_per_sample: 100,
@@ -149,9 +157,14 @@ impl Simulation {
         steps: u64,
         on_sample: &mut dyn FnMut(&Snapshot<'_>),
     ) -> Result<(), Error> {
-        for _ in 0..steps {
-            let observe = (self.dynamics.steps() + 1).is_multiple_of(self.steps_per_sample);
-            self.dynamics.step(observe)?;
+        let mut left = steps;
+        while left > 0 {
+            // Up to and including the next observed step, in one batch.
+            let to_sample = self.steps_per_sample - self.dynamics.steps() % self.steps_per_sample;
+            let batch = to_sample.min(left);
+            let observe = batch == to_sample;
+            self.dynamics.run(batch, observe)?;
+            left -= batch;
             if observe {
                 let snap = self.dynamics.snapshot();
                 for o in &mut self.observers {
@@ -183,6 +196,7 @@ pub struct SimulationBuilder<P, D> {
     scheme: Scheme,
     skin: f64,
     solve_tolerance: f64,
+    threads: usize,
     relax: Option<FireParams>,
     mass: f64,
     steps_per_sample: u64,
@@ -226,6 +240,7 @@ impl<P: PairPotential + 'static, D: PairDamping + 'static> SimulationBuilder<P, 
             scheme: self.scheme,
             skin: self.skin,
             solve_tolerance: self.solve_tolerance,
+            threads: self.threads,
             relax: self.relax,
             mass: self.mass,
             steps_per_sample: self.steps_per_sample,
@@ -255,6 +270,13 @@ impl<P: PairPotential + 'static, D: PairDamping + 'static> SimulationBuilder<P, 
     /// Neighbour-list skin.
     pub fn skin(mut self, skin: f64) -> Self {
         self.skin = skin;
+        self
+    }
+
+    /// Threads the steps run on (default 1); the result is the same for
+    /// any number, bit for bit.
+    pub fn threads(mut self, threads: usize) -> Self {
+        self.threads = threads;
         self
     }
 
@@ -380,7 +402,8 @@ impl<P: PairPotential + 'static, D: PairDamping + 'static> SimulationBuilder<P, 
             self.skin,
             state,
         )?
-        .with_solve_tolerance(self.solve_tolerance)?;
+        .with_solve_tolerance(self.solve_tolerance)?
+        .with_threads(self.threads)?;
         Ok(Simulation {
             dynamics: Box::new(integrator),
             observers: self.observers,

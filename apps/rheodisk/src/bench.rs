@@ -28,8 +28,7 @@ pub struct BenchArgs {
     /// Untimed shearing steps before the timing.
     #[arg(long, default_value_t = 1000)]
     warmup: u64,
-    /// Worker threads (0: all cores): the size of the rayon pool the run
-    /// happens in. No kernel of the step is parallel yet (ARCHITECTURE.md).
+    /// Threads of the step (0: all cores).
     #[arg(long, default_value_t = 1)]
     threads: usize,
     /// Neighbour-list skin.
@@ -54,10 +53,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     } else {
         a.threads
     };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()?;
-    pool.install(|| measure(a, threads))
+    measure(a, threads)
 }
 
 fn measure(a: &BenchArgs, threads: usize) -> Result<()> {
@@ -75,6 +71,7 @@ fn measure(a: &BenchArgs, threads: usize) -> Result<()> {
         .scheme(scheme)
         .skin(a.skin)
         .solve_tolerance(a.solve_tolerance)
+        .threads(threads)
         .relax(Some(rheodisk::FireParams {
             force_tolerance: 1e-4,
             max_steps: 2000,
@@ -92,7 +89,7 @@ fn measure(a: &BenchArgs, threads: usize) -> Result<()> {
     let rebuilds = (after.rebuilds - before.rebuilds) as f64 * 1000.0 / a.steps as f64;
     let iters = (after.solver_iterations - before.solver_iterations) as f64 / a.steps as f64;
     println!(
-        "rheodisk bench: N={} phi={} u={} gammadot={} dt={} scheme={} skin={} solve_tolerance={} threads={} steps={}: {:.1} ns/atom-step, {:.0} steps/s, {:.2} rebuilds/1000 steps, {:.2} solver iterations/step, peak RSS {} ({:.0} B/particle), {}",
+        "rheodisk bench: N={} phi={} u={} gammadot={} dt={} scheme={} skin={} solve_tolerance={} threads={} steps={}: {:.1} ns/atom-step, {:.0} steps/s, {:.2} rebuilds/1000 steps, {:.2} solver iterations/step, {} of {} list builds split among threads, peak RSS {} ({:.0} B/particle), {}",
         a.n,
         a.phi,
         a.u,
@@ -107,6 +104,8 @@ fn measure(a: &BenchArgs, threads: usize) -> Result<()> {
         a.steps as f64 / secs,
         rebuilds,
         iters,
+        (after.rebuilds - before.rebuilds) - (after.serial_builds - before.serial_builds),
+        after.rebuilds - before.rebuilds,
         peak_rss()
             .map(|b| format!("{:.1} MiB", b as f64 / 1048576.0))
             .unwrap_or_else(|| "n/a".into()),

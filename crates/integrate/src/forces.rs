@@ -28,6 +28,18 @@ pub struct PairSums {
 }
 
 impl PairSums {
+    /// Adds `other`'s sums to these.
+    pub(crate) fn accumulate(&mut self, other: &PairSums) {
+        self.energy += other.energy;
+        for k in 0..3 {
+            self.virial_conservative[k] += other.virial_conservative[k];
+            self.virial_dissipative[k] += other.virial_dissipative[k];
+        }
+        self.dissipation += other.dissipation;
+        self.interacting += other.interacting;
+        self.overlapping += other.overlapping;
+    }
+
     #[inline(always)]
     pub(crate) fn add_virial(w: &mut [f64; 3], r: Vec2, f: Vec2) {
         w[0] += r.x * f.x;

@@ -1,7 +1,9 @@
 //! Time stepping: velocity Verlet under Lees-Edwards shear.
 
 use crate::forces::PairSums;
-use crate::kernel::{self, Record, Scratch};
+use crate::kernel::{self, Block, Record, Scratch};
+use crate::stripes::{COLOURS, Stripes};
+use crate::team::{Handout, Team, Window};
 use crate::{IntegrateError, PairDamping, Particles};
 use rheodisk_boundary::{Boundary, Vec2};
 use rheodisk_neighbour::NeighbourList;
@@ -47,6 +49,11 @@ pub struct StepInfo {
     pub rebuilds: u64,
     /// Conjugate-gradient iterations of the implicit damping solve, summed.
     pub solver_iterations: u64,
+    /// Builds whose list the pair passes could not split among threads
+    /// (one stripe, or a pair that skips a stripe): their steps' pair
+    /// passes ran on one thread.
+    #[serde(default)]
+    pub serial_builds: u64,
 }
 
 /// Default relative residual at which the implicit damping solve stops:
@@ -60,6 +67,30 @@ pub const MAX_SOLVE_TOLERANCE: f64 = 0.1;
 const SORT_INTERVAL: u64 = 2000;
 /// Iteration limit of the implicit damping solve.
 const SOLVE_MAX_ITERATIONS: usize = 200;
+
+/// What one stripe keeps between the phases of a step.
+#[derive(Debug, Clone, Default)]
+struct StripeScratch {
+    /// Damped pairs of the last pair pass (the first `count`).
+    records: Vec<Record>,
+    count: usize,
+    /// The pair pass's block scratch.
+    block: Box<Block>,
+    /// Pair sums of the last observing pair pass.
+    sums: PairSums,
+    /// Partial sums of the last vector phase.
+    partial: [f64; 3],
+}
+
+/// The outcome of a solve.
+struct Solved {
+    iterations: usize,
+    /// `|r|^2 / (m scale)` at exit.
+    residual2: f64,
+    converged: bool,
+    /// `sum |c| + |F|` over the result: finite unless something is.
+    finite_check: f64,
+}
 
 /// Velocity Verlet for disks under shear, generic over potential, damping and box.
 #[derive(Debug, Clone)]
@@ -76,8 +107,14 @@ pub struct Integrator<P, D, B> {
     displacement: Vec<Vec2>,
     sums: PairSums,
     info: StepInfo,
-    /// Damped pairs of the last pair pass, for the implicit solve.
-    records: Vec<Record>,
+    /// The units of parallel work, and the order of every sum.
+    stripes: Stripes,
+    /// Per stripe: damped pairs of the last pair pass, for the implicit
+    /// solve (the first `count` are valid), the pass's block scratch, and
+    /// partial sums of the last phase.
+    per_stripe: Vec<StripeScratch>,
+    /// Threads a batch of steps ([`Integrator::run`]) runs on.
+    threads: usize,
     scratch: Scratch,
     /// Half the smallest diameter: the largest move a step may make.
     step_limit: f64,
@@ -135,12 +172,17 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
             displacement: vec![Vec2::zeros(); n],
             sums: PairSums::default(),
             info: StepInfo::default(),
-            records: Vec::new(),
+            stripes: Stripes::new(n),
+            per_stripe: Vec::new(),
+            threads: 1,
             scratch: Scratch::default(),
             step_limit,
             arch: pulp::Arch::new(),
         };
         me.scratch.resize(&me.state.particles.mass);
+        me.per_stripe = (0..me.stripes.count())
+            .map(|_| StripeScratch::default())
+            .collect();
         for p in me.state.particles.pos.iter_mut() {
             me.state.boundary.wrap(p);
         }
@@ -165,6 +207,25 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         }
         self.solve_tolerance = tolerance;
         Ok(self)
+    }
+
+    /// Sets the number of threads of [`Integrator::run`] (default 1). The
+    /// result is the same, bit for bit, for any number.
+    pub fn with_threads(mut self, threads: usize) -> Result<Self, IntegrateError> {
+        if threads == 0 {
+            return Err(IntegrateError::BadSetting {
+                name: "threads",
+                value: 0.0,
+                allowed: "threads >= 1",
+            });
+        }
+        self.threads = threads;
+        Ok(self)
+    }
+
+    /// Threads of [`Integrator::run`].
+    pub fn threads(&self) -> usize {
+        self.threads
     }
 
     /// The evolving state.
@@ -225,6 +286,11 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         let p = &self.state.particles;
         self.nlist
             .build(&p.pos, &p.diameter, &self.state.boundary, |d| pot.range(d))?;
+        let (owners, neighbours) = self.nlist.flat();
+        self.stripes.assign(owners, neighbours);
+        if !self.stripes.colourable() {
+            self.info.serial_builds += 1;
+        }
         self.displacement
             .iter_mut()
             .for_each(|d| *d = Vec2::zeros());
@@ -232,17 +298,35 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         Ok(())
     }
 
-    /// Advances one step of `dt`. With `observe`, the step also gathers the
-    /// pair sums (energy, virials, dissipation, contacts) at its end.
+    /// Advances one step of `dt` on the calling thread. With `observe`, the
+    /// step also gathers the pair sums (energy, virials, dissipation,
+    /// contacts) at its end.
     pub fn step(&mut self, observe: bool) -> Result<(), IntegrateError> {
+        Team::scope(1, |team| self.step_on(team, observe))
+    }
+
+    /// Advances `steps` steps on [`Integrator::threads`] threads; the last
+    /// step observes when `observe_last`. Same result as as many
+    /// [`Integrator::step`] calls.
+    pub fn run(&mut self, steps: u64, observe_last: bool) -> Result<(), IntegrateError> {
+        let threads = if steps > 1 { self.threads } else { 1 };
+        Team::scope(threads, |team| {
+            for k in 0..steps {
+                self.step_on(team, observe_last && k + 1 == steps)?;
+            }
+            Ok(())
+        })
+    }
+
+    fn step_on(&mut self, team: &Team<'_>, observe: bool) -> Result<(), IntegrateError> {
         if observe {
-            self.step_with::<true>()
+            self.step_with::<true>(team)
         } else {
-            self.step_with::<false>()
+            self.step_with::<false>(team)
         }
     }
 
-    fn step_with<const OBSERVE: bool>(&mut self) -> Result<(), IntegrateError> {
+    fn step_with<const OBSERVE: bool>(&mut self, team: &Team<'_>) -> Result<(), IntegrateError> {
         if self.state.step.is_multiple_of(SORT_INTERVAL) {
             self.sort()?;
         }
@@ -255,21 +339,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         // velocity changes by -gammadot (dy) x_hat as y moves by dy = c_y dt.
         let mut after = self.state.boundary;
         after.advance(dt);
-        let p = &mut self.state.particles;
-        let drift = self.arch.dispatch(kernel::KickDrift {
-            pos: &mut p.pos,
-            vel: &mut p.vel,
-            force: &self.state.force,
-            correction: &p.correction,
-            inv_mass: &self.scratch.inv_mass,
-            mass: &p.mass,
-            disp: &mut self.displacement,
-            acc: &mut self.scratch.acc,
-            after: &after,
-            rate,
-            dt,
-            predict: implicit,
-        });
+        let drift = self.kick_drift(team, &after, rate, implicit);
         self.state.boundary = after;
         let limit = self.step_limit;
         if !(drift.max_step2 < limit * limit) {
@@ -296,21 +366,8 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         if implicit {
             // Conservative force plus damping at the predictor, and the
             // damped pairs; then the solve for the end-of-step velocity.
-            let (sums, count) = self.pair_pass::<OBSERVE, true>();
-            let p = &mut self.state.particles;
-            let records = &self.records[..count];
-            let solved = self.arch.dispatch(kernel::Solve {
-                records,
-                mass: &p.mass,
-                correction: &mut p.correction,
-                scratch: &mut self.scratch,
-                vel: &mut p.vel,
-                force: &mut self.state.force,
-                h,
-                scale: drift.norm,
-                tol: self.solve_tolerance,
-                max_iterations: SOLVE_MAX_ITERATIONS,
-            });
+            let sums = self.pair_pass::<OBSERVE, true>(team);
+            let solved = self.solve(team, drift.norm);
             self.info.solver_iterations += solved.iterations as u64;
             if !solved.converged {
                 return Err(IntegrateError::NotConverged {
@@ -321,14 +378,19 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
             }
             if OBSERVE {
                 self.sums = sums;
-                kernel::damping_sums(
-                    records,
-                    &p.pos,
-                    &p.vel,
-                    &self.state.boundary,
-                    h,
-                    &mut self.sums,
-                );
+                let p = &self.state.particles;
+                self.sums.virial_dissipative = [0.0; 3];
+                self.sums.dissipation = 0.0;
+                for stripe in &self.per_stripe {
+                    kernel::damping_sums(
+                        &stripe.records[..stripe.count],
+                        &p.pos,
+                        &p.vel,
+                        &self.state.boundary,
+                        h,
+                        &mut self.sums,
+                    );
+                }
             }
             if !solved.finite_check.is_finite() {
                 return Err(self.non_finite());
@@ -336,22 +398,32 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         } else {
             // Damping from the half-step velocities, then the explicit
             // second half-kick.
-            let (sums, _) = self.pair_pass::<OBSERVE, false>();
-            let p = &mut self.state.particles;
+            let sums = self.pair_pass::<OBSERVE, false>(team);
             std::mem::swap(&mut self.state.force, &mut self.scratch.acc);
             if OBSERVE {
                 self.sums = sums;
             }
-            let mut finite = 0.0;
-            for ((c, f), im) in p
-                .vel
-                .iter_mut()
-                .zip(&self.state.force)
-                .zip(&self.scratch.inv_mass)
-            {
-                *c += f * (h * im);
-                finite += c.x.abs() + c.y.abs() + f.x.abs() + f.y.abs();
-            }
+            let members = team.members();
+            let stripes = &self.stripes;
+            let arch = self.arch;
+            let (force, inv_mass) = (&self.state.force, &self.scratch.inv_mass);
+            let work = Handout::new(
+                stripes
+                    .split(&mut self.state.particles.vel)
+                    .zip(&mut self.per_stripe)
+                    .map(Some),
+            );
+            team.run(&|m| {
+                for s in stripes.of_member(m, members) {
+                    let (vel, part) = work.take(s);
+                    let r = stripes.disks(s);
+                    part.partial[0] = arch.dispatch(
+                        #[inline(always)]
+                        || kernel::kick(vel, &force[r.clone()], &inv_mass[r.clone()], h),
+                    );
+                }
+            });
+            let finite = self.per_stripe.iter().map(|s| s.partial[0]).sum::<f64>();
             if !finite.is_finite() {
                 return Err(self.non_finite());
             }
@@ -359,28 +431,205 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         Ok(())
     }
 
+    /// The kick-drift pass ([`kernel::kick_drift`]) stripe by stripe; the
+    /// largest displacements and the predictor's norm over all stripes.
+    fn kick_drift(
+        &mut self,
+        team: &Team<'_>,
+        after: &B,
+        rate: f64,
+        implicit: bool,
+    ) -> kernel::Drift {
+        let members = team.members();
+        let stripes = &self.stripes;
+        let arch = self.arch;
+        let p = &mut self.state.particles;
+        let (force, correction, mass) = (&self.state.force, &p.correction, &p.mass);
+        let inv_mass = &self.scratch.inv_mass;
+        let dt = self.dt;
+        let work = Handout::new(
+            stripes
+                .split(&mut p.pos)
+                .zip(stripes.split(&mut p.vel))
+                .zip(stripes.split(&mut self.displacement))
+                .zip(stripes.split(&mut self.scratch.acc))
+                .zip(&mut self.per_stripe)
+                .map(|((((pos, vel), disp), acc), part)| Some((pos, vel, disp, acc, part))),
+        );
+        team.run(&|m| {
+            for s in stripes.of_member(m, members) {
+                let (pos, vel, disp, acc, part) = work.take(s);
+                let r = stripes.disks(s);
+                let d = arch.dispatch(kernel::KickDrift {
+                    pos,
+                    vel,
+                    force: &force[r.clone()],
+                    correction: &correction[r.clone()],
+                    inv_mass: &inv_mass[r.clone()],
+                    mass: &mass[r.clone()],
+                    disp,
+                    acc,
+                    after,
+                    rate,
+                    dt,
+                    predict: implicit,
+                });
+                part.partial = [d.max_disp2, d.max_step2, d.norm];
+            }
+        });
+        let mut total = kernel::Drift {
+            max_disp2: 0.0,
+            max_step2: 0.0,
+            norm: 0.0,
+        };
+        for part in &self.per_stripe {
+            let [d2, s2, norm] = part.partial;
+            total.max_disp2 = total.max_disp2.max(d2);
+            // NaN steps count as too large.
+            if !(s2 <= total.max_step2) {
+                total.max_step2 = s2;
+            }
+            total.norm += norm;
+        }
+        total
+    }
+
     /// The pair pass over the list at the current state into `scratch.acc`
-    /// (zeroed by the kick-drift pass), with the half-step `h = dt / 2`;
-    /// with `COLLECT`, the damped pairs go to `records` (their number is
-    /// returned).
-    fn pair_pass<const OBSERVE: bool, const COLLECT: bool>(&mut self) -> (PairSums, usize) {
+    /// (zeroed by the kick-drift pass), with the half-step `h = dt / 2`,
+    /// colour by colour; with `COLLECT`, each stripe's damped pairs go to its
+    /// `records`. The pair sums, added stripe by stripe.
+    fn pair_pass<const OBSERVE: bool, const COLLECT: bool>(&mut self, team: &Team<'_>) -> PairSums {
+        let stripes = &self.stripes;
+        let arch = self.arch;
         let p = &self.state.particles;
         let (owners, neighbours) = self.nlist.flat();
-        self.arch
-            .dispatch(kernel::PairPass::<P, D, B, OBSERVE, COLLECT> {
+        let (potential, damping, boundary) = (&self.potential, &self.damping, &self.state.boundary);
+        let h = 0.5 * self.dt;
+        let pass = |s: usize, part: &mut StripeScratch, force: &mut Window<'_, Vec2>| {
+            let k = stripes.pairs(s);
+            let (sums, count) = arch.dispatch(kernel::PairPass::<P, D, B, OBSERVE, COLLECT> {
                 pos: &p.pos,
                 vel: &p.vel,
                 diam: &p.diameter,
-                owners,
-                neighbours,
-                potential: &self.potential,
-                damping: &self.damping,
-                boundary: &self.state.boundary,
-                h: 0.5 * self.dt,
-                force: &mut self.scratch.acc,
-                records: &mut self.records,
-                block: &mut self.scratch.block,
-            })
+                owners: &owners[k.clone()],
+                neighbours: &neighbours[k],
+                potential,
+                damping,
+                boundary,
+                h,
+                force,
+                records: &mut part.records,
+                block: &mut part.block,
+            });
+            part.sums = sums;
+            part.count = count;
+        };
+        colour_phases(
+            team,
+            stripes,
+            &mut self.scratch.acc,
+            &mut self.per_stripe,
+            &|s, part, force| pass(s, part, force),
+        );
+        let mut sums = PairSums::default();
+        if OBSERVE {
+            for part in &self.per_stripe {
+                sums.accumulate(&part.sums);
+            }
+        }
+        sums
+    }
+
+    /// The implicit damping solve (see [`kernel::SolveStripe`]), its vector
+    /// phases stripe by stripe, its damping products colour by colour.
+    /// `scale` is `sum m |g|^2`; the solve stops when
+    /// `|r|^2 / m <= tol^2 scale`: the velocity is then right to `tol`
+    /// relative, in the kinetic-energy norm.
+    fn solve(&mut self, team: &Team<'_>, scale: f64) -> Solved {
+        let scale = scale.max(f64::MIN_POSITIVE);
+        let target = self.solve_tolerance * self.solve_tolerance * scale;
+        let h = 0.5 * self.dt;
+        let arch = self.arch;
+        let stripes = &self.stripes;
+        let p = &mut self.state.particles;
+        let sc = &mut self.scratch;
+        let total_mass = sc.total_mass;
+        let mut arrays = SolveArrays {
+            mass: &p.mass,
+            inv_mass: &sc.inv_mass,
+            vel: &mut p.vel,
+            force: &mut self.state.force,
+            correction: &mut p.correction,
+            r: &mut sc.acc,
+            delta: &mut sc.delta,
+            p: &mut sc.p,
+            q: &mut sc.q,
+        };
+        let per_stripe = &mut self.per_stripe;
+        let [mut rz, mut pmp] = arrays.phase(team, stripes, per_stripe, &|st| {
+            let (a, b) = arch.dispatch(
+                #[inline(always)]
+                || kernel::solve_start(st, h),
+            );
+            [a, b]
+        });
+        let mut iterations = 0;
+        let mut converged = rz <= target;
+        while !converged && iterations < SOLVE_MAX_ITERATIONS {
+            // q = h B p, and p.h B p, colour by colour.
+            let dir: &[Vec2] = arrays.p;
+            colour_phases(team, stripes, arrays.q, per_stripe, &|_, part, q| {
+                part.partial[2] = kernel::apply_damping(&part.records[..part.count], dir, q);
+            });
+            let pbp = per_stripe.iter().map(|s| s.partial[2]).sum::<f64>();
+            let alpha = rz / (pmp + pbp);
+            let [rz_new, _] = arrays.phase(team, stripes, per_stripe, &|st| {
+                [
+                    arch.dispatch(
+                        #[inline(always)]
+                        || kernel::solve_update(st, alpha),
+                    ),
+                    0.0,
+                ]
+            });
+            iterations += 1;
+            converged = rz_new <= target;
+            if converged {
+                rz = rz_new;
+                break;
+            }
+            let beta = rz_new / rz;
+            rz = rz_new;
+            [pmp, _] = arrays.phase(team, stripes, per_stripe, &|st| {
+                [
+                    arch.dispatch(
+                        #[inline(always)]
+                        || kernel::solve_direction(st, beta),
+                    ),
+                    0.0,
+                ]
+            });
+        }
+        let [mx, my] = arrays.phase(team, stripes, per_stripe, &|st| {
+            let sum = kernel::residual_sum(st.r);
+            [sum.x, sum.y]
+        });
+        let shift = Vec2::new(mx, my) / total_mass;
+        let [finite, _] = arrays.phase(team, stripes, per_stripe, &|st| {
+            [
+                arch.dispatch(
+                    #[inline(always)]
+                    || kernel::solve_finish(st, shift, h),
+                ),
+                0.0,
+            ]
+        });
+        Solved {
+            iterations,
+            residual2: rz / scale,
+            converged,
+            finite_check: finite,
+        }
     }
 
     /// Re-sorts the disks into the neighbour list's cell order (for memory
@@ -409,7 +658,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
     /// `state.force`, and with `OBSERVE` the pair sums, at the current state.
     fn evaluate<const OBSERVE: bool>(&mut self) {
         self.scratch.acc.iter_mut().for_each(|f| *f = Vec2::zeros());
-        let (sums, _) = self.pair_pass::<OBSERVE, false>();
+        let sums = Team::scope(1, |team| self.pair_pass::<OBSERVE, false>(team));
         std::mem::swap(&mut self.state.force, &mut self.scratch.acc);
         if OBSERVE {
             self.sums = sums;
@@ -464,6 +713,107 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
                 limit,
                 step,
                 strain,
+            }
+        }
+    }
+}
+
+/// The arrays of the implicit solve, cut into stripes phase by phase.
+struct SolveArrays<'a> {
+    mass: &'a [f64],
+    inv_mass: &'a [f64],
+    vel: &'a mut [Vec2],
+    force: &'a mut [Vec2],
+    correction: &'a mut [Vec2],
+    r: &'a mut [Vec2],
+    delta: &'a mut [Vec2],
+    p: &'a mut [Vec2],
+    q: &'a mut [Vec2],
+}
+
+impl SolveArrays<'_> {
+    /// A vector phase: `f` on every stripe's arrays, its two partial sums
+    /// added in stripe order.
+    fn phase(
+        &mut self,
+        team: &Team<'_>,
+        stripes: &Stripes,
+        per_stripe: &mut [StripeScratch],
+        f: &(dyn Fn(kernel::SolveStripe<'_>) -> [f64; 2] + Sync),
+    ) -> [f64; 2] {
+        let members = team.members();
+        let work = Handout::new(
+            stripes
+                .split(self.vel)
+                .zip(stripes.split(self.force))
+                .zip(stripes.split(self.correction))
+                .zip(stripes.split(self.r))
+                .zip(stripes.split(self.delta))
+                .zip(stripes.split(self.p))
+                .zip(stripes.split(self.q))
+                .zip(per_stripe.iter_mut())
+                .enumerate()
+                .map(
+                    |(s, (((((((vel, force), correction), r), delta), p), q), part))| {
+                        let d = stripes.disks(s);
+                        Some((
+                            kernel::SolveStripe {
+                                mass: &self.mass[d.clone()],
+                                inv_mass: &self.inv_mass[d],
+                                vel,
+                                force,
+                                correction,
+                                r,
+                                delta,
+                                p,
+                                q,
+                            },
+                            part,
+                        ))
+                    },
+                ),
+        );
+        team.run(&|m| {
+            for s in stripes.of_member(m, members) {
+                let (st, part) = work.take(s);
+                let out = f(st);
+                part.partial[..2].copy_from_slice(&out);
+            }
+        });
+        let mut total = [0.0; 2];
+        for part in per_stripe.iter() {
+            total[0] += part.partial[0];
+            total[1] += part.partial[1];
+        }
+        total
+    }
+}
+
+/// A pass over the pairs, colour by colour: `pass(s, scratch, window)` for
+/// every stripe `s`, writing `per_disk` through `window`. The stripes of one
+/// colour run at once when the list is colourable; else one after the
+/// other on the leader, in the same order (and so with the same bits).
+fn colour_phases<T: Send>(
+    team: &Team<'_>,
+    stripes: &Stripes,
+    per_disk: &mut [T],
+    per_stripe: &mut [StripeScratch],
+    pass: &(dyn Fn(usize, &mut StripeScratch, &mut Window<'_, T>) + Sync),
+) {
+    let members = team.members();
+    for colour in 0..COLOURS {
+        if stripes.colourable() && members > 1 {
+            let windows = stripes.windows(&mut *per_disk, colour);
+            let scratch = Handout::new(per_stripe.iter_mut().map(Some));
+            team.run(&|m| {
+                for s in stripes.of_colour(colour, m, members) {
+                    pass(s, scratch.take(s), &mut windows.take(s));
+                }
+            });
+        } else {
+            for s in stripes.of_colour(colour, 0, 1) {
+                let mut all = Window::new(&mut *per_disk, 0, &mut [], 0);
+                pass(s, &mut per_stripe[s], &mut all);
             }
         }
     }

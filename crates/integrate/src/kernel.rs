@@ -8,6 +8,7 @@
 
 use crate::PairDamping;
 use crate::forces::PairSums;
+use crate::team::Window;
 use rheodisk_boundary::{Boundary, Vec2};
 use rheodisk_potential::PairPotential;
 
@@ -87,8 +88,6 @@ pub(crate) struct Scratch {
     pub q: Vec<Vec2>,
     /// `1 / m_i`.
     pub inv_mass: Vec<f64>,
-    /// The pair pass's block.
-    pub block: Box<Block>,
     /// `sum m_i`.
     pub total_mass: f64,
 }
@@ -330,7 +329,7 @@ pub(crate) fn farthest_step(
 /// `arch.dispatch(PairPass { .. })` compiles the pass for the best vector
 /// instruction set the CPU offers (AVX2 or AVX-512 on x86-64, detected at run
 /// time; the baseline SSE2 otherwise), with no `-C target-cpu` needed.
-pub(crate) struct PairPass<'a, P, D, B, const OBSERVE: bool, const COLLECT: bool> {
+pub(crate) struct PairPass<'a, 'w, P, D, B, const OBSERVE: bool, const COLLECT: bool> {
     pub pos: &'a [Vec2],
     pub vel: &'a [Vec2],
     pub diam: &'a [f64],
@@ -340,13 +339,14 @@ pub(crate) struct PairPass<'a, P, D, B, const OBSERVE: bool, const COLLECT: bool
     pub damping: &'a D,
     pub boundary: &'a B,
     pub h: f64,
-    pub force: &'a mut [Vec2],
+    /// The force accumulator at the pairs' disks.
+    pub force: &'a mut Window<'w, Vec2>,
     pub records: &'a mut Vec<Record>,
     pub block: &'a mut Block,
 }
 
 impl<P, D, B, const OBSERVE: bool, const COLLECT: bool> pulp::WithSimd
-    for PairPass<'_, P, D, B, OBSERVE, COLLECT>
+    for PairPass<'_, '_, P, D, B, OBSERVE, COLLECT>
 where
     P: PairPotential,
     D: PairDamping,
@@ -390,7 +390,7 @@ fn pair_pass<P, D, B, const OBSERVE: bool, const COLLECT: bool>(
     damping: &D,
     boundary: &B,
     h: f64,
-    force: &mut [Vec2],
+    force: &mut Window<'_, Vec2>,
     records: &mut Vec<Record>,
     blk: &mut Block,
 ) -> (PairSums, usize)
@@ -404,7 +404,7 @@ where
     let mut count = 0usize;
     let total = neighbours.len().min(owners.len());
     let np = pos.len();
-    let (vel, diam, force) = (&vel[..np], &diam[..np], &mut force[..np]);
+    let (vel, diam) = (&vel[..np], &diam[..np]);
     let mut k0 = 0;
     while k0 < total {
         let m = (total - k0).min(BLOCK);
@@ -425,8 +425,8 @@ where
         for k in 0..m {
             let (i, j) = (own[k] as usize, nbr[k] as usize);
             let f = Vec2::new(blk.fx[k], blk.fy[k]);
-            force[i] += f;
-            force[j] -= f;
+            *force.at(i) += f;
+            *force.at(j) -= f;
             if COLLECT {
                 // staged <= k < BLOCK: the mask only shows the compiler so.
                 blk.staged[staged & (BLOCK - 1)] = Record {
@@ -524,90 +524,45 @@ fn compute<P, D, B, const OBSERVE: bool, const COLLECT: bool>(
     }
 }
 
-/// The outcome of a solve.
-pub(crate) struct Solved {
-    pub iterations: usize,
-    /// `|r|^2 / (m scale)` at exit.
-    pub residual2: f64,
-    pub converged: bool,
-    /// `sum |c| + |F|` over the result: finite unless something is.
-    pub finite_check: f64,
-}
-
-/// The arguments of [`solve`], for `pulp` dispatch (see [`PairPass`]).
-pub(crate) struct Solve<'a> {
-    pub records: &'a [Record],
-    pub mass: &'a [f64],
-    pub correction: &'a mut [Vec2],
-    pub scratch: &'a mut Scratch,
-    pub vel: &'a mut [Vec2],
-    pub force: &'a mut [Vec2],
-    pub h: f64,
-    pub scale: f64,
-    pub tol: f64,
-    pub max_iterations: usize,
-}
-
-impl pulp::WithSimd for Solve<'_> {
-    type Output = Solved;
-
-    #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, _simd: S) -> Solved {
-        solve(
-            self.records,
-            self.mass,
-            self.correction,
-            self.scratch,
-            self.vel,
-            self.force,
-            self.h,
-            self.scale,
-            self.tol,
-            self.max_iterations,
-        )
-    }
-}
-
-/// Conjugate gradients for the damping of the second half-kick,
+/// The phases of the implicit damping solve, each over one stripe: conjugate
+/// gradients for the damping of the second half-kick,
 /// `(M + h B) c = M c* + h (F_c - f_s)`, preconditioned by `M`.
 ///
 /// The predictor is `g = g0 + e`: `g0 = c* + h F_old / m` (a full kick with
 /// the old force) plus `e`, the last solve's correction `c - g0` (in
 /// `correction`), so that what the last solve had to fix carries over. On
-/// entry `vel` holds `g` and `s.acc` the pair-pass force at it,
+/// entry `vel` holds `g` and `acc` the pair-pass force at it,
 /// `F(g) = F_c + F_d(g)`; as `M g0 = M c* + h F_old`, the residual of `g`
-/// is `r0 = h (F(g) - F_old) - M e`. On exit `vel` holds the solution `c`
-/// (its total momentum restored exactly, see below), `force` the force at
-/// it, `F_old + (r + M (c - g0)) / h = F_c + F_d(c)`, and `correction` the
-/// new `c - g0`. `scale` is `sum m |g|^2`; the solve stops when
-/// `|r|^2 / m <= tol^2 scale`: the velocity is then right to `tol`
-/// relative, in the kinetic-energy norm.
-#[allow(clippy::too_many_arguments)]
+/// is `r0 = h (F(g) - F_old) - M e`. At the end `vel` holds the solution
+/// `c` (its total momentum restored exactly, see [`solve_finish`]), `force`
+/// the force at it, `F_old + (r + M (c - g0)) / h = F_c + F_d(c)`, and
+/// `correction` the new `c - g0`.
+pub(crate) struct SolveStripe<'a> {
+    pub mass: &'a [f64],
+    pub inv_mass: &'a [f64],
+    pub vel: &'a mut [Vec2],
+    pub force: &'a mut [Vec2],
+    pub correction: &'a mut [Vec2],
+    /// The residual (the pair pass's force accumulator on entry).
+    pub r: &'a mut [Vec2],
+    pub delta: &'a mut [Vec2],
+    pub p: &'a mut [Vec2],
+    pub q: &'a mut [Vec2],
+}
+
+/// Start: `delta = e`, `r0 = h (F(g) - F_old) - M e`, `p0 = r0 / m`,
+/// `q = 0`. Returns `(r.z, p.M p)`.
 #[inline(always)]
-pub(crate) fn solve(
-    records: &[Record],
-    mass: &[f64],
-    correction: &mut [Vec2],
-    s: &mut Scratch,
-    vel: &mut [Vec2],
-    force: &mut [Vec2],
-    h: f64,
-    scale: f64,
-    tol: f64,
-    max_iterations: usize,
-) -> Solved {
-    let n = vel.len();
-    let scale = scale.max(f64::MIN_POSITIVE);
-    let target = tol * tol * scale;
-    let mass = &mass[..n];
-    let inv_mass = &s.inv_mass[..n];
-    let force = &mut force[..n];
-    let r = &mut s.acc[..n];
-    let delta = &mut s.delta[..n];
-    let p = &mut s.p[..n];
-    let q = &mut s.q[..n];
-    let prev = &mut correction[..n];
-    // delta = c - g0 starts at e; r0 = h (F(g) - F_old) - M e; p0 = r0 / m.
+pub(crate) fn solve_start(s: SolveStripe<'_>, h: f64) -> (f64, f64) {
+    let n = s.r.len();
+    let (r, force, prev, mass, inv_mass) = (
+        &mut s.r[..n],
+        &s.force[..n],
+        &s.correction[..n],
+        &s.mass[..n],
+        &s.inv_mass[..n],
+    );
+    let (p, delta, q) = (&mut s.p[..n], &mut s.delta[..n], &mut s.q[..n]);
     let (mut rz, mut pmp) = (Lanes::default(), Lanes::default());
     for_lanes(
         n,
@@ -623,69 +578,102 @@ pub(crate) fn solve(
             pmp.0[l] += mass[i] * zi.norm_squared();
         },
     );
-    let (mut rz, mut pmp) = (rz.total(), pmp.total());
-    let mut iterations = 0;
-    let mut converged = rz <= target;
-    while !converged && iterations < max_iterations {
-        // q = h B p, and p.h B p.
-        let mut pbp = 0.0;
-        for d in records {
-            let (i, j) = (d.i as usize, d.j as usize);
-            let t = d.g.dot(&(p[i] - p[j]));
-            let f = d.g * t;
-            q[i] += f;
-            q[j] -= f;
-            pbp += t * t;
-        }
-        let alpha = rz / (pmp + pbp);
-        let mut rz_new = Lanes::default();
-        for_lanes(
-            n,
-            #[inline(always)]
-            |i, l| {
-                delta[i] += p[i] * alpha;
-                let ri = r[i] - (p[i] * mass[i] + q[i]) * alpha;
-                r[i] = ri;
-                q[i] = Vec2::zeros();
-                rz_new.0[l] += ri.norm_squared() * inv_mass[i];
-            },
-        );
-        let rz_new = rz_new.total();
-        iterations += 1;
-        converged = rz_new <= target;
-        if converged {
-            rz = rz_new;
-            break;
-        }
-        let beta = rz_new / rz;
-        rz = rz_new;
-        let mut pmp_new = Lanes::default();
-        for_lanes(
-            n,
-            #[inline(always)]
-            |i, l| {
-                let pi = r[i] * inv_mass[i] + p[i] * beta;
-                p[i] = pi;
-                pmp_new.0[l] += mass[i] * pi.norm_squared();
-            },
-        );
-        pmp = pmp_new.total();
+    (rz.total(), pmp.total())
+}
+
+/// `q += h B p` over a stripe's damped pairs; returns their `p.h B p`.
+#[inline(always)]
+pub(crate) fn apply_damping(records: &[Record], p: &[Vec2], q: &mut Window<'_, Vec2>) -> f64 {
+    let mut pbp = 0.0;
+    for d in records {
+        let (i, j) = (d.i as usize, d.j as usize);
+        let t = d.g.dot(&(p[i] - p[j]));
+        let f = d.g * t;
+        *q.at(i) += f;
+        *q.at(j) -= f;
+        pbp += t * t;
     }
-    // The damping matrix annihilates uniform velocities, so the exact
-    // solution carries the momentum of the right-hand side; CG meets that
-    // only to its tolerance, and the error would add up step after step.
-    // A uniform shift by sum(r) / sum(m) restores it (and leaves the
-    // damping force unchanged).
-    let (mut mx, mut my) = (Lanes::default(), Lanes::default());
+    pbp
+}
+
+/// `delta += alpha p`, `r -= alpha (M p + q)`, `q = 0`; returns the new
+/// `r.z`.
+#[inline(always)]
+pub(crate) fn solve_update(s: SolveStripe<'_>, alpha: f64) -> f64 {
+    let n = s.r.len();
+    let (r, delta, p, q, mass, inv_mass) = (
+        &mut s.r[..n],
+        &mut s.delta[..n],
+        &s.p[..n],
+        &mut s.q[..n],
+        &s.mass[..n],
+        &s.inv_mass[..n],
+    );
+    let mut rz = Lanes::default();
     for_lanes(
         n,
+        #[inline(always)]
+        |i, l| {
+            delta[i] += p[i] * alpha;
+            let ri = r[i] - (p[i] * mass[i] + q[i]) * alpha;
+            r[i] = ri;
+            q[i] = Vec2::zeros();
+            rz.0[l] += ri.norm_squared() * inv_mass[i];
+        },
+    );
+    rz.total()
+}
+
+/// `p = r / m + beta p`; returns the new `p.M p`.
+#[inline(always)]
+pub(crate) fn solve_direction(s: SolveStripe<'_>, beta: f64) -> f64 {
+    let n = s.r.len();
+    let (r, p, mass, inv_mass) = (&s.r[..n], &mut s.p[..n], &s.mass[..n], &s.inv_mass[..n]);
+    let mut pmp = Lanes::default();
+    for_lanes(
+        n,
+        #[inline(always)]
+        |i, l| {
+            let pi = r[i] * inv_mass[i] + p[i] * beta;
+            p[i] = pi;
+            pmp.0[l] += mass[i] * pi.norm_squared();
+        },
+    );
+    pmp.total()
+}
+
+/// `sum r` over a stripe.
+#[inline(always)]
+pub(crate) fn residual_sum(r: &[Vec2]) -> Vec2 {
+    let (mut mx, mut my) = (Lanes::default(), Lanes::default());
+    for_lanes(
+        r.len(),
         #[inline(always)]
         |i, l| {
             mx.0[l] += r[i].x;
             my.0[l] += r[i].y;
         },
     );
-    let shift = Vec2::new(mx.total(), my.total()) / s.total_mass;
+    Vec2::new(mx.total(), my.total())
+}
+
+/// The end of the solve: velocities, correction and force from `delta` and
+/// `r`. The damping matrix annihilates uniform velocities, so the exact
+/// solution carries the momentum of the right-hand side; CG meets that
+/// only to its tolerance, and the error would add up step after step. A
+/// uniform `shift = sum(r) / sum(m)` restores it (and leaves the damping
+/// force unchanged). Returns `sum |c| + |F|`: finite unless something is.
+#[inline(always)]
+pub(crate) fn solve_finish(s: SolveStripe<'_>, shift: Vec2, h: f64) -> f64 {
+    let n = s.r.len();
+    let (vel, force, prev, r, delta, mass) = (
+        &mut s.vel[..n],
+        &mut s.force[..n],
+        &mut s.correction[..n],
+        &s.r[..n],
+        &s.delta[..n],
+        &s.mass[..n],
+    );
     let inv_h = 1.0 / h;
     let mut finite = Lanes::default();
     for_lanes(
@@ -700,12 +688,26 @@ pub(crate) fn solve(
             finite.0[l] += c.x.abs() + c.y.abs() + f.x.abs() + f.y.abs();
         },
     );
-    Solved {
-        iterations,
-        residual2: rz / scale,
-        converged,
-        finite_check: finite.total(),
-    }
+    finite.total()
+}
+
+/// The explicit second half-kick `c += h F / m`; returns `sum |c| + |F|`.
+#[inline(always)]
+pub(crate) fn kick(vel: &mut [Vec2], force: &[Vec2], inv_mass: &[f64], h: f64) -> f64 {
+    let n = vel.len();
+    let (force, inv_mass) = (&force[..n], &inv_mass[..n]);
+    let mut finite = Lanes::default();
+    for_lanes(
+        n,
+        #[inline(always)]
+        |i, l| {
+            let c = vel[i] + force[i] * (h * inv_mass[i]);
+            vel[i] = c;
+            let f = force[i];
+            finite.0[l] += c.x.abs() + c.y.abs() + f.x.abs() + f.y.abs();
+        },
+    );
+    finite.total()
 }
 
 /// Dissipative virial and dissipated power of the recorded pairs at the
@@ -720,8 +722,8 @@ pub(crate) fn damping_sums<B: Boundary>(
     sums: &mut PairSums,
 ) {
     let inv_h = 1.0 / h;
-    let mut virial = [0.0; 3];
-    let mut dissipation = 0.0;
+    let mut virial = sums.virial_dissipative;
+    let mut dissipation = sums.dissipation;
     for d in records {
         let (i, j) = (d.i as usize, d.j as usize);
         let dr = boundary.min_image(pos[i] - pos[j]);

@@ -19,6 +19,8 @@ pub mod forces;
 mod integrator;
 mod kernel;
 mod particles;
+mod stripes;
+mod team;
 
 pub use damping::{FullRangeDamping, NoDamping, OverlapDamping, PairDamping};
 pub use error::IntegrateError;
