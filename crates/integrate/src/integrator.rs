@@ -309,7 +309,12 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
     /// step observes when `observe_last`. Same result as as many
     /// [`Integrator::step`] calls.
     pub fn run(&mut self, steps: u64, observe_last: bool) -> Result<(), IntegrateError> {
-        let threads = if steps > 1 { self.threads } else { 1 };
+        // One stripe (small N) or one step: nothing to share.
+        let threads = if steps > 1 && self.stripes.count() > 1 {
+            self.threads
+        } else {
+            1
+        };
         Team::scope(threads, |team| {
             for k in 0..steps {
                 self.step_on(team, observe_last && k + 1 == steps)?;
