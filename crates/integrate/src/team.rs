@@ -37,6 +37,9 @@ struct Shared {
     /// Helpers done with the current job.
     done: AtomicUsize,
     stop: AtomicBool,
+    /// Set by a helper whose job panicked (the leader then panics too,
+    /// rather than wait for it forever).
+    panicked: AtomicBool,
     /// The current job, a `Job` with its lifetime erased (see `run`).
     job: std::sync::Mutex<Option<JobPtr>>,
 }
@@ -62,6 +65,7 @@ impl Team<'_> {
             epoch: AtomicUsize::new(0),
             done: AtomicUsize::new(0),
             stop: AtomicBool::new(false),
+            panicked: AtomicBool::new(false),
             job: std::sync::Mutex::new(None),
         };
         std::thread::scope(|scope| {
@@ -114,6 +118,10 @@ impl Team<'_> {
         while shared.done.load(Ordering::Acquire) < helpers {
             pause(&mut spins);
         }
+        assert!(
+            !shared.panicked.load(Ordering::Acquire),
+            "a helper thread of the step panicked"
+        );
     }
 }
 
@@ -135,7 +143,10 @@ fn helper(shared: &Shared, member: usize) {
         seen = epoch;
         let job = shared.job.lock().expect("team job lock").expect("a job");
         // SAFETY: see `Team::run`.
-        unsafe { (*job.0)(member) };
+        let job = unsafe { &*job.0 };
+        if std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| job(member))).is_err() {
+            shared.panicked.store(true, Ordering::Release);
+        }
         shared.done.fetch_add(1, Ordering::Release);
     }
 }
@@ -210,5 +221,37 @@ impl<'a, T> Window<'a, T> {
         } else {
             &mut self.wrap[i.wrapping_sub(self.wrap_base)]
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::atomic::AtomicU64;
+
+    #[test]
+    fn every_member_runs_every_job_once() {
+        for members in 1..=3 {
+            let calls: Vec<AtomicU64> = (0..members).map(|_| AtomicU64::new(0)).collect();
+            Team::scope(members, |team| {
+                assert_eq!(team.members(), members);
+                for _ in 0..100 {
+                    team.run(&|m| {
+                        calls[m].fetch_add(1, Ordering::Relaxed);
+                    });
+                }
+            });
+            assert!(calls.iter().all(|c| c.load(Ordering::Relaxed) == 100));
+        }
+    }
+
+    #[test]
+    fn a_panicking_helper_fails_the_leader_instead_of_hanging_it() {
+        let outcome = std::panic::catch_unwind(|| {
+            Team::scope(2, |team| {
+                team.run(&|m| assert!(m == 0, "helper fails"));
+            })
+        });
+        assert!(outcome.is_err());
     }
 }
