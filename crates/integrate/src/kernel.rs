@@ -240,6 +240,9 @@ pub(crate) fn kick_drift<B: Boundary>(
     );
     let (mut max_disp2, mut max_step2, mut norm) =
         (Lanes::default(), Lanes::default(), Lanes::default());
+    // Branch-free, so that the loop vectorises: maxima by selection, a NaN or
+    // infinite step and a disk outside the box as flags.
+    let (mut not_finite, mut outside) = (false, false);
     for_lanes(
         n,
         #[inline(always)]
@@ -261,20 +264,13 @@ pub(crate) fn kick_drift<B: Boundary>(
             let d = disp[i] + step;
             disp[i] = d;
             let d2 = d.norm_squared();
-            if d2 > max_disp2.0[l] {
-                max_disp2.0[l] = d2;
-            }
+            let m = max_disp2.0[l];
+            max_disp2.0[l] = if d2 > m { d2 } else { m };
             let s2 = step.norm_squared();
-            // NaN steps count as too large.
-            if !(s2 <= max_step2.0[l]) {
-                max_step2.0[l] = s2;
-            }
-            // Few disks cross an edge in a step: a well-predicted test
-            // skips the wrap's arithmetic for the others (the wrap leaves
-            // a position inside the box as it is).
-            if !(r.x >= 0.0 && r.x < lx && r.y >= 0.0 && r.y < ly) {
-                after.wrap(&mut r);
-            }
+            let m = max_step2.0[l];
+            max_step2.0[l] = if s2 > m { s2 } else { m };
+            not_finite |= !(s2 <= f64::MAX);
+            outside |= !(r.x >= 0.0 && r.x < lx && r.y >= 0.0 && r.y < ly);
             pos[i] = r;
             acc[i] = Vec2::zeros();
             if predict {
@@ -282,13 +278,24 @@ pub(crate) fn kick_drift<B: Boundary>(
             }
         },
     );
-    let max = |a: Lanes| {
-        a.0.iter()
-            .fold(0.0_f64, |m, &x| if !(x <= m) { x } else { m })
-    };
+    // Few disks cross an edge in a step; the wrap leaves a position inside
+    // the box as it is.
+    if outside {
+        for r in pos.iter_mut() {
+            if !(r.x >= 0.0 && r.x < lx && r.y >= 0.0 && r.y < ly) {
+                after.wrap(r);
+            }
+        }
+    }
+    let max = |a: Lanes| a.0.iter().fold(0.0_f64, |m, &x| m.max(x));
     Drift {
         max_disp2: max(max_disp2),
-        max_step2: max(max_step2),
+        // NaN or infinite steps count as too large.
+        max_step2: if not_finite {
+            f64::INFINITY
+        } else {
+            max(max_step2)
+        },
         norm: norm.total(),
     }
 }
