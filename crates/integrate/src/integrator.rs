@@ -489,11 +489,9 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         };
         for part in &self.per_stripe {
             let [d2, s2, norm] = part.partial;
+            // (A stripe reports a non-finite step as infinite.)
             total.max_disp2 = total.max_disp2.max(d2);
-            // NaN steps count as too large.
-            if !(s2 <= total.max_step2) {
-                total.max_step2 = s2;
-            }
+            total.max_step2 = total.max_step2.max(s2);
             total.norm += norm;
         }
         total
@@ -534,7 +532,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
             stripes,
             &mut self.scratch.acc,
             &mut self.per_stripe,
-            &|s, part, force| pass(s, part, force),
+            &pass,
         );
         let mut sums = PairSums::default();
         if OBSERVE {

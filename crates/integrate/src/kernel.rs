@@ -118,19 +118,16 @@ impl Lanes {
     }
 }
 
-/// Calls `f(i, i % 4)` for `i` in `0..n`, four at a time, so that per-lane
-/// accumulators indexed by the second argument live in registers.
+/// Calls `f(i, i % 4)` for `i` in `0..n`, four at a time: four per-lane
+/// partial sums break the latency chain of one running sum.
 #[inline(always)]
 pub(crate) fn for_lanes(n: usize, mut f: impl FnMut(usize, usize)) {
     let full = n & !3;
     let mut i = 0;
     while i < full {
-        // Spelled out: the lane indices are constants, so the per-lane
-        // accumulators stay in registers.
-        f(i, 0);
-        f(i + 1, 1);
-        f(i + 2, 2);
-        f(i + 3, 3);
+        for l in 0..4 {
+            f(i + l, l);
+        }
         i += 4;
     }
     while i < n {
@@ -240,7 +237,7 @@ pub(crate) fn kick_drift<B: Boundary>(
     );
     let (mut max_disp2, mut max_step2, mut norm) =
         (Lanes::default(), Lanes::default(), Lanes::default());
-    // Branch-free, so that the loop vectorises: maxima by selection, a NaN or
+    // No data-dependent branch in the loop: maxima by selection, a NaN or
     // infinite step and a disk outside the box as flags.
     let (mut not_finite, mut outside) = (false, false);
     for_lanes(
@@ -717,8 +714,9 @@ pub(crate) fn kick(vel: &mut [Vec2], force: &[Vec2], inv_mass: &[f64], h: f64) -
     finite.total()
 }
 
-/// Dissipative virial and dissipated power of the recorded pairs at the
-/// velocities `vel` (the implicit scheme's end-of-step velocities).
+/// Adds to `sums` the dissipative virial and dissipated power of the
+/// recorded pairs at the velocities `vel` (the implicit scheme's
+/// end-of-step velocities).
 #[inline(always)]
 pub(crate) fn damping_sums<B: Boundary>(
     records: &[Record],
