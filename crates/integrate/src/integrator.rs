@@ -79,7 +79,7 @@ struct StripeScratch {
     /// Pair sums of the last observing pair pass.
     sums: PairSums,
     /// Partial sums of the last vector phase.
-    partial: [f64; 3],
+    partial: [f64; 4],
 }
 
 /// The outcome of a solve.
@@ -479,7 +479,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
                     dt,
                     predict: implicit,
                 });
-                part.partial = [d.max_disp2, d.max_step2, d.norm];
+                part.partial[..3].copy_from_slice(&[d.max_disp2, d.max_step2, d.norm]);
             }
         });
         let mut total = kernel::Drift {
@@ -488,7 +488,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
             norm: 0.0,
         };
         for part in &self.per_stripe {
-            let [d2, s2, norm] = part.partial;
+            let [d2, s2, norm, _] = part.partial;
             // (A stripe reports a non-finite step as infinite.)
             total.max_disp2 = total.max_disp2.max(d2);
             total.max_step2 = total.max_step2.max(s2);
@@ -569,32 +569,32 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
             q: &mut sc.q,
         };
         let per_stripe = &mut self.per_stripe;
-        let [mut rz, mut pmp] = arrays.phase(team, stripes, per_stripe, &|st| {
-            let (a, b) = arch.dispatch(
+        // Every phase that changes r also sums it, for the momentum fix of
+        // the finish.
+        let [mut rz, mut pmp, mx, my] = arrays.phase(team, stripes, per_stripe, &|st| {
+            arch.dispatch(
                 #[inline(always)]
                 || kernel::solve_start(st, h),
-            );
-            [a, b]
+            )
         });
+        let mut sum_r = Vec2::new(mx, my);
         let mut iterations = 0;
         let mut converged = rz <= target;
         while !converged && iterations < SOLVE_MAX_ITERATIONS {
             // q = h B p, and p.h B p, colour by colour.
             let dir: &[Vec2] = arrays.p;
             colour_phases(team, stripes, arrays.q, per_stripe, &|_, part, q| {
-                part.partial[2] = kernel::apply_damping(&part.records[..part.count], dir, q);
+                part.partial[0] = kernel::apply_damping(&part.records[..part.count], dir, q);
             });
-            let pbp = per_stripe.iter().map(|s| s.partial[2]).sum::<f64>();
+            let pbp = per_stripe.iter().map(|s| s.partial[0]).sum::<f64>();
             let alpha = rz / (pmp + pbp);
-            let [rz_new, _] = arrays.phase(team, stripes, per_stripe, &|st| {
-                [
-                    arch.dispatch(
-                        #[inline(always)]
-                        || kernel::solve_update(st, alpha),
-                    ),
-                    0.0,
-                ]
+            let [rz_new, mx, my] = arrays.phase(team, stripes, per_stripe, &|st| {
+                arch.dispatch(
+                    #[inline(always)]
+                    || kernel::solve_update(st, alpha),
+                )
             });
+            sum_r = Vec2::new(mx, my);
             iterations += 1;
             converged = rz_new <= target;
             if converged {
@@ -603,29 +603,19 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
             }
             let beta = rz_new / rz;
             rz = rz_new;
-            [pmp, _] = arrays.phase(team, stripes, per_stripe, &|st| {
-                [
-                    arch.dispatch(
-                        #[inline(always)]
-                        || kernel::solve_direction(st, beta),
-                    ),
-                    0.0,
-                ]
+            [pmp] = arrays.phase(team, stripes, per_stripe, &|st| {
+                [arch.dispatch(
+                    #[inline(always)]
+                    || kernel::solve_direction(st, beta),
+                )]
             });
         }
-        let [mx, my] = arrays.phase(team, stripes, per_stripe, &|st| {
-            let sum = kernel::residual_sum(st.r);
-            [sum.x, sum.y]
-        });
-        let shift = Vec2::new(mx, my) / total_mass;
-        let [finite, _] = arrays.phase(team, stripes, per_stripe, &|st| {
-            [
-                arch.dispatch(
-                    #[inline(always)]
-                    || kernel::solve_finish(st, shift, h),
-                ),
-                0.0,
-            ]
+        let shift = sum_r / total_mass;
+        let [finite] = arrays.phase(team, stripes, per_stripe, &|st| {
+            [arch.dispatch(
+                #[inline(always)]
+                || kernel::solve_finish(st, shift, h),
+            )]
         });
         Solved {
             iterations,
@@ -735,15 +725,15 @@ struct SolveArrays<'a> {
 }
 
 impl SolveArrays<'_> {
-    /// A vector phase: `f` on every stripe's arrays, its two partial sums
-    /// added in stripe order.
-    fn phase(
+    /// A vector phase: `f` on every stripe's arrays, its `K <= 4` partial
+    /// sums added in stripe order.
+    fn phase<const K: usize>(
         &mut self,
         team: &Team<'_>,
         stripes: &Stripes,
         per_stripe: &mut [StripeScratch],
-        f: &(dyn Fn(kernel::SolveStripe<'_>) -> [f64; 2] + Sync),
-    ) -> [f64; 2] {
+        f: &(dyn Fn(kernel::SolveStripe<'_>) -> [f64; K] + Sync),
+    ) -> [f64; K] {
         let members = team.members();
         let work = Handout::new(
             stripes
@@ -780,13 +770,14 @@ impl SolveArrays<'_> {
             for s in stripes.of_member(m, members) {
                 let (st, part) = work.take(s);
                 let out = f(st);
-                part.partial[..2].copy_from_slice(&out);
+                part.partial[..K].copy_from_slice(&out);
             }
         });
-        let mut total = [0.0; 2];
+        let mut total = [0.0; K];
         for part in per_stripe.iter() {
-            total[0] += part.partial[0];
-            total[1] += part.partial[1];
+            for (t, p) in total.iter_mut().zip(&part.partial) {
+                *t += p;
+            }
         }
         total
     }

@@ -555,9 +555,9 @@ pub(crate) struct SolveStripe<'a> {
 }
 
 /// Start: `delta = e`, `r0 = h (F(g) - F_old) - M e`, `p0 = r0 / m`,
-/// `q = 0`. Returns `(r.z, p.M p)`.
+/// `q = 0`. Returns `[r.z, p.M p, sum r_x, sum r_y]`.
 #[inline(always)]
-pub(crate) fn solve_start(s: SolveStripe<'_>, h: f64) -> (f64, f64) {
+pub(crate) fn solve_start(s: SolveStripe<'_>, h: f64) -> [f64; 4] {
     let n = s.r.len();
     let (r, force, prev, mass, inv_mass) = (
         &mut s.r[..n],
@@ -568,6 +568,7 @@ pub(crate) fn solve_start(s: SolveStripe<'_>, h: f64) -> (f64, f64) {
     );
     let (p, delta, q) = (&mut s.p[..n], &mut s.delta[..n], &mut s.q[..n]);
     let (mut rz, mut pmp) = (Lanes::default(), Lanes::default());
+    let (mut mx, mut my) = (Lanes::default(), Lanes::default());
     for_lanes(
         n,
         #[inline(always)]
@@ -580,9 +581,11 @@ pub(crate) fn solve_start(s: SolveStripe<'_>, h: f64) -> (f64, f64) {
             q[i] = Vec2::zeros();
             rz.0[l] += ri.dot(&zi);
             pmp.0[l] += mass[i] * zi.norm_squared();
+            mx.0[l] += ri.x;
+            my.0[l] += ri.y;
         },
     );
-    (rz.total(), pmp.total())
+    [rz.total(), pmp.total(), mx.total(), my.total()]
 }
 
 /// `q += h B p` over a stripe's damped pairs; returns their `p.h B p`.
@@ -601,9 +604,9 @@ pub(crate) fn apply_damping(records: &[Record], p: &[Vec2], q: &mut Window<'_, V
 }
 
 /// `delta += alpha p`, `r -= alpha (M p + q)`, `q = 0`; returns the new
-/// `r.z`.
+/// `[r.z, sum r_x, sum r_y]`.
 #[inline(always)]
-pub(crate) fn solve_update(s: SolveStripe<'_>, alpha: f64) -> f64 {
+pub(crate) fn solve_update(s: SolveStripe<'_>, alpha: f64) -> [f64; 3] {
     let n = s.r.len();
     let (r, delta, p, q, mass, inv_mass) = (
         &mut s.r[..n],
@@ -613,7 +616,7 @@ pub(crate) fn solve_update(s: SolveStripe<'_>, alpha: f64) -> f64 {
         &s.mass[..n],
         &s.inv_mass[..n],
     );
-    let mut rz = Lanes::default();
+    let (mut rz, mut mx, mut my) = (Lanes::default(), Lanes::default(), Lanes::default());
     for_lanes(
         n,
         #[inline(always)]
@@ -623,9 +626,11 @@ pub(crate) fn solve_update(s: SolveStripe<'_>, alpha: f64) -> f64 {
             r[i] = ri;
             q[i] = Vec2::zeros();
             rz.0[l] += ri.norm_squared() * inv_mass[i];
+            mx.0[l] += ri.x;
+            my.0[l] += ri.y;
         },
     );
-    rz.total()
+    [rz.total(), mx.total(), my.total()]
 }
 
 /// `p = r / m + beta p`; returns the new `p.M p`.
@@ -644,21 +649,6 @@ pub(crate) fn solve_direction(s: SolveStripe<'_>, beta: f64) -> f64 {
         },
     );
     pmp.total()
-}
-
-/// `sum r` over a stripe.
-#[inline(always)]
-pub(crate) fn residual_sum(r: &[Vec2]) -> Vec2 {
-    let (mut mx, mut my) = (Lanes::default(), Lanes::default());
-    for_lanes(
-        r.len(),
-        #[inline(always)]
-        |i, l| {
-            mx.0[l] += r[i].x;
-            my.0[l] += r[i].y;
-        },
-    );
-    Vec2::new(mx.total(), my.total())
 }
 
 /// The end of the solve: velocities, correction and force from `delta` and
