@@ -132,7 +132,7 @@ pub struct IntegratorSpec {
 impl Default for IntegratorSpec {
     fn default() -> Self {
         Self {
-            dt: 0.1,
+            dt: crate::simulation::DEFAULT_DT,
             scheme: Scheme::default(),
             skin: 0.3,
             solve_tolerance: rheodisk_integrate::DEFAULT_SOLVE_TOLERANCE,

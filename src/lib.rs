@@ -29,7 +29,7 @@ mod simulation;
 pub use config::RunConfig;
 pub use error::Error;
 pub use packing::Packing;
-pub use simulation::{Dynamics, Simulation, SimulationBuilder};
+pub use simulation::{DEFAULT_DT, Dynamics, Simulation, SimulationBuilder};
 
 pub use rheodisk_boundary::{self as boundary, Boundary, LeesEdwards, Periodic, Vec2};
 pub use rheodisk_integrate::{

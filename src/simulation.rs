@@ -102,9 +102,17 @@ impl std::fmt::Debug for Simulation {
     }
 }
 
+/// The default timestep, units `sqrt(m d_s^2 / eps)`. With the implicit
+/// damping the steady-state stress, pressure and contact number at dt = 0.2
+/// agree with dt = 0.05 within their errors from phi = 0.75 to 1.0, u = 2e-4
+/// to 2e-2 and gammadot = 1e-4 to 1e-2, and the closed energy balance is off
+/// by 0.8 % (0.2 % at dt = 0.1, 1.8 % at 0.3: it grows as dt^2); per unit
+/// strain it costs 1.6-1.7 times less than dt = 0.1 (docs/performance.md).
+pub const DEFAULT_DT: f64 = 0.2;
+
 impl Simulation {
     /// A builder with the reference study's defaults: `u = 2e-4`, `b = 2`,
-    /// `dt = 0.1`, implicit damping, skin 0.3.
+    /// [`DEFAULT_DT`], implicit damping, skin 0.3.
     pub fn builder() -> SimulationBuilder<HarmonicAttractive, OverlapDamping> {
         SimulationBuilder {
             packing: None,
@@ -112,7 +120,7 @@ impl Simulation {
             potential: HarmonicAttractive::new(2e-4).expect("valid default"),
             damping: OverlapDamping { b: 2.0 },
             shear_rate: None,
-            dt: 0.1,
+            dt: DEFAULT_DT,
             scheme: Scheme::default(),
             skin: 0.3,
             solve_tolerance: rheodisk_integrate::DEFAULT_SOLVE_TOLERANCE,

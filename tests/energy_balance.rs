@@ -41,6 +41,8 @@
 //! gammadot  scheme           dt     ratio (noise)    closed           gap
 //! 1e-2      ImplicitDamping  0.1    1.0005 (0.0018)  1.0018 +- 0.0000 -0.18 %
 //! 1e-3      ImplicitDamping  0.1    1.0013 (0.0026)  1.0020 +- 0.0000 -0.20 %
+//! 1e-2      ImplicitDamping  0.2    1.0081 (0.0023)  1.0075 +- 0.0001 -0.75 %
+//! 1e-3      ImplicitDamping  0.2    1.0062 (0.0031)  1.0079 +- 0.0001 -0.79 %
 //! 1e-2      VelocityVerlet   0.1    0.9091 (0.0017)  0.9090 +- 0.0006  9.10 %
 //! 1e-2      VelocityVerlet   0.05   0.9569 (0.0017)  0.9586 +- 0.0002  4.14 %
 //! 1e-2      VelocityVerlet   0.025  0.9813 (0.0021)  0.9803 +- 0.0002  1.97 %
@@ -53,12 +55,14 @@
 //! (An earlier engine revision, different in the last bits, gave closed
 //! balances within 0.1 % of these and plain ratios within their noise.)
 //!
-//! The implicit scheme's small excess (0.2 %, the same at both rates) is
-//! its own discretisation error at dt = 0.1; the Verlet gap is `~ 0.9 dt` and
+//! The implicit scheme's small excess (0.2 % at dt = 0.1, 0.8 % at the
+//! default dt = 0.2, the same at both rates) is its own discretisation
+//! error, second order in dt; the Verlet gap is `~ 0.9 dt` and
 //! extrapolates to -0.1 % at dt = 0. The Verlet runs at gammadot = 1e-3 use a
 //! short window (strain 1.5): their plain ratios are noisy (0.7-1 %), the
 //! closed balance is not, and only the latter is asserted for them.
 
+use rheodisk::DEFAULT_DT;
 use rheodisk::integrate::DEFAULT_SOLVE_TOLERANCE;
 use rheodisk::{
     FireParams, HarmonicAttractive, OverlapDamping, Packing, Sample, Scheme, Simulation,
@@ -79,6 +83,7 @@ fn steady_state(rate: f64, transient: f64) -> serde_json::Value {
         .potential(HarmonicAttractive::new(U).unwrap())
         .damping(OverlapDamping { b: B })
         .shear_rate(rate)
+        .dt(0.1)
         .relax(Some(FireParams {
             force_tolerance: 1e-6,
             max_steps: 20_000,
@@ -200,16 +205,16 @@ fn report(label: &str, b: &Balance) {
     );
 }
 
-/// Part (a) at one rate: the default scheme at the default dt balances
-/// within 2 %.
-fn default_scheme_balances(state: &serde_json::Value, rate: f64, strain: f64) {
-    let b = measure(state, rate, Scheme::ImplicitDamping, 0.1, strain);
-    report(&format!("gammadot {rate:e} ImplicitDamping dt 0.1"), &b);
+/// Part (a) at one rate: the default scheme at `dt` balances within 2 %.
+fn default_scheme_balances(state: &serde_json::Value, rate: f64, strain: f64, dt: f64) {
+    let b = measure(state, rate, Scheme::ImplicitDamping, dt, strain);
+    report(&format!("gammadot {rate:e} ImplicitDamping dt {dt}"), &b);
     // The window must be long enough that the plain ratio's noise is at most
     // a quarter of the 2 % tolerance: then a correct engine fails the
     // ratio-of-means check only in a >3 sigma fluctuation (its systematic gap
-    // is 0.2 %, so the margin is 1.8 % >= 3.6 noise). If this fires, lengthen
-    // the window rather than loosen the tolerance.
+    // is 0.2 % at dt = 0.1 and 0.8 % at dt = 0.2, so the margin is at least
+    // 1.2 % >= 2.4 noise). If this fires, lengthen the window rather than
+    // loosen the tolerance.
     assert!(
         b.ratio_noise <= 0.005,
         "window too short: noise of the ratio of means {:.4}",
@@ -217,31 +222,55 @@ fn default_scheme_balances(state: &serde_json::Value, rate: f64, strain: f64) {
     );
     assert!(
         (0.98..=1.02).contains(&b.ratio),
-        "ImplicitDamping at dt = 0.1, gammadot = {rate:e}: mean(P)/mean(D) = {:.4} outside [0.98, 1.02]",
+        "ImplicitDamping at dt = {dt}, gammadot = {rate:e}: mean(P)/mean(D) = {:.4} outside [0.98, 1.02]",
         b.ratio
     );
     // The closed balance (no boundary term) carries only its block error:
     // its 3-sigma interval must lie inside the same 2 % band.
     assert!(
         (b.closed - 1.0).abs() + 3.0 * b.block_err <= 0.02,
-        "ImplicitDamping at dt = 0.1, gammadot = {rate:e}: closed balance {:.4} +- {:.4}",
+        "ImplicitDamping at dt = {dt}, gammadot = {rate:e}: closed balance {:.4} +- {:.4}",
         b.closed,
         b.block_err
     );
 }
 
-/// (a) gammadot = 1e-2, window strain 10 (T = 1000, 10^4 steps).
-/// Measured: ratio 1.0005 (noise 0.0018), closed 1.0018 +- 0.0000.
+/// (a) gammadot = 1e-2, window strain 10 (T = 1000), at dt = 0.1 and at the
+/// default dt = 0.2. Measured: ratio 1.0042 / 1.0081 (noise 0.0022 / 0.0023),
+/// closed 1.0019 / 1.0075 +- 0.0001.
 #[test]
 fn implicit_damping_balances_at_default_dt_gammadot_1e_2() {
-    default_scheme_balances(state_fast(), 1e-2, 10.0);
+    default_scheme_balances(state_fast(), 1e-2, 10.0, 0.1);
+    default_scheme_balances(state_fast(), 1e-2, 10.0, DEFAULT_DT);
 }
 
-/// (a) gammadot = 1e-3, window strain 6 (T = 6000, 6 10^4 steps).
-/// Measured: ratio 1.0013 (noise 0.0026), closed 1.0020 +- 0.0000.
+/// (a) gammadot = 1e-3, window strain 6 (T = 6000), at dt = 0.1 and 0.2.
+/// Measured: ratio 1.0011 / 1.0062 (noise 0.0025 / 0.0031), closed 1.0021 /
+/// 1.0079 +- 0.0001.
 #[test]
 fn implicit_damping_balances_at_default_dt_gammadot_1e_3() {
-    default_scheme_balances(state_slow(), 1e-3, 6.0);
+    default_scheme_balances(state_slow(), 1e-3, 6.0, 0.1);
+    default_scheme_balances(state_slow(), 1e-3, 6.0, DEFAULT_DT);
+}
+
+/// The implicit scheme's energy error is second order in dt: its closed
+/// balance gap at dt = 0.2 is about four times that at dt = 0.1 (a first
+/// order error would double it). Measured at gammadot = 1e-2: -0.19 %,
+/// -0.75 %, -1.71 % at dt = 0.1, 0.2, 0.3 (ratios 3.9 and 2.3, against 4 and
+/// 2.25 for dt^2).
+#[test]
+fn implicit_damping_gap_is_second_order_in_dt() {
+    let gap = |dt: f64| {
+        let b = measure(state_fast(), 1e-2, Scheme::ImplicitDamping, dt, 10.0);
+        report(&format!("gammadot 1e-2 ImplicitDamping dt {dt}"), &b);
+        b.gap()
+    };
+    let (g1, g2) = (gap(0.1), gap(0.2));
+    let ratio = g2 / g1;
+    assert!(
+        (3.0..=5.0).contains(&ratio),
+        "gap {g1:.5} at dt = 0.1, {g2:.5} at dt = 0.2: ratio {ratio:.2}, second order wants ~4"
+    );
 }
 
 /// The default solve tolerance is tight enough: the closed balance at

@@ -24,13 +24,16 @@ fn presets_plan_and_are_sized_as_documented() {
     assert!(quick.points().all(|p| p.point.n == 1000));
     let lowest = quick.points().map(|p| p.point.gammadot).fold(1.0, f64::min);
     assert_eq!(lowest, 1e-5);
-    // The preset's comment: 3.1e10 atom-steps, about 15 minutes on 2 cores.
+    // The preset's comment: 1.56e10 atom-steps, about 6 minutes on 2 cores.
     let work = quick.work();
     assert!(
-        (2.9e10..3.3e10).contains(&work),
+        (1.5e10..1.6e10).contains(&work),
         "paper-quick work {work:e}"
     );
     let full = Plan::new(&presets::preset("paper-full").unwrap()).unwrap();
+    // And paper-full's: 5.2e12 atom-steps.
+    let work = full.work();
+    assert!((5.1e12..5.3e12).contains(&work), "paper-full work {work:e}");
     let lowest = full.points().map(|p| p.point.gammadot).fold(1.0, f64::min);
     assert_eq!(lowest, 1e-7);
 }
