@@ -55,8 +55,8 @@ pub struct NeighbourList {
     /// `owners[k]` is the particle `i` of the pair whose `j` is `neighbours[k]`:
     /// the list flattened, so a pair loop needs no nested loop.
     owners: Vec<u32>,
-    // cell grid scratch
-    cell_of: Vec<u32>,
+    // cell grid scratch (a particle's cell is recomputed from its position
+    // where needed rather than stored: 4 bytes a particle less)
     cell_starts: Vec<u32>,
     cell_members: Vec<u32>,
     strain_at_build: f64,
@@ -191,7 +191,7 @@ impl NeighbourList {
             for i in 0..n {
                 let first = self.neighbours.len();
                 let p = positions[i];
-                let cy = (self.cell_of[i] as usize) / ncx;
+                let cy = cell_of(p, boundary, ncx, ncy) / ncx;
                 for dy in [-1i64, 0, 1] {
                     let row = cy as i64 + dy;
                     // The image above is shifted by +offset: its members sit at
@@ -254,17 +254,10 @@ impl NeighbourList {
     /// Counting sort of particles into cells.
     fn bin<B: Boundary>(&mut self, positions: &[Vec2], boundary: &B, ncx: usize, ncy: usize) {
         let ncell = ncx * ncy;
-        let (sx, sy) = (ncx as f64 / boundary.lx(), ncy as f64 / boundary.ly());
-        self.cell_of.clear();
-        self.cell_of.extend(positions.iter().map(|p| {
-            let cx = ((p.x * sx) as usize).min(ncx - 1);
-            let cy = ((p.y * sy) as usize).min(ncy - 1);
-            (cy * ncx + cx) as u32
-        }));
         self.cell_starts.clear();
         self.cell_starts.resize(ncell + 1, 0);
-        for &c in &self.cell_of {
-            self.cell_starts[c as usize + 1] += 1;
+        for &p in positions {
+            self.cell_starts[cell_of(p, boundary, ncx, ncy) + 1] += 1;
         }
         for c in 0..ncell {
             self.cell_starts[c + 1] += self.cell_starts[c];
@@ -276,12 +269,20 @@ impl NeighbourList {
         for c in 0..ncell {
             self.cell_starts[c] = self.cell_starts[c + 1];
         }
-        for (i, &c) in self.cell_of.iter().enumerate().rev() {
-            let slot = &mut self.cell_starts[c as usize];
+        for (i, &p) in positions.iter().enumerate().rev() {
+            let slot = &mut self.cell_starts[cell_of(p, boundary, ncx, ncy)];
             *slot -= 1;
             self.cell_members[*slot as usize] = i as u32;
         }
     }
+}
+
+/// The cell (row-major, `ncx` per row) of a position inside the box.
+#[inline(always)]
+fn cell_of<B: Boundary>(p: Vec2, boundary: &B, ncx: usize, ncy: usize) -> usize {
+    let cx = ((p.x * (ncx as f64 / boundary.lx())) as usize).min(ncx - 1);
+    let cy = ((p.y * (ncy as f64 / boundary.ly())) as usize).min(ncy - 1);
+    cy * ncx + cx
 }
 
 #[cfg(test)]
