@@ -104,10 +104,11 @@ impl std::fmt::Debug for Simulation {
 
 /// The default timestep, units `sqrt(m d_s^2 / eps)`. With the implicit
 /// damping the steady-state stress, pressure and contact number at dt = 0.2
-/// agree with dt = 0.05 within their errors from phi = 0.75 to 1.0, u = 2e-4
-/// to 2e-2 and gammadot = 1e-4 to 1e-2, and the closed energy balance is off
-/// by 0.8 % (0.2 % at dt = 0.1, 1.8 % at 0.3: it grows as dt^2); per unit
-/// strain it costs 1.6-1.7 times less than dt = 0.1 (docs/performance.md).
+/// agree with dt = 0.05 as closely as those at dt = 0.1 do (17 state points,
+/// phi = 0.75-1.0, u = 2e-4-5e-2, gammadot = 1e-4-1e-1, two seeds each), and
+/// the closed energy balance is off by 0.8 % (0.2 % at dt = 0.1, 1.7 % at
+/// 0.3: it grows as dt^2); per unit strain it costs 1.7 times less than
+/// dt = 0.1 (docs/performance.md). Velocity Verlet needs dt <= m / 4b.
 pub const DEFAULT_DT: f64 = 0.2;
 
 impl Simulation {
