@@ -89,7 +89,7 @@ fn measure(a: &BenchArgs, threads: usize) -> Result<()> {
     let rebuilds = (after.rebuilds - before.rebuilds) as f64 * 1000.0 / a.steps as f64;
     let iters = (after.solver_iterations - before.solver_iterations) as f64 / a.steps as f64;
     println!(
-        "rheodisk bench: N={} phi={} u={} gammadot={} dt={} scheme={} skin={} solve_tolerance={} threads={} steps={}: {:.1} ns/atom-step, {:.0} steps/s, {:.2} rebuilds/1000 steps, {:.2} solver iterations/step, {} of {} list builds split among threads, peak RSS {} ({:.0} B/particle), {}",
+        "rheodisk bench: N={} phi={} u={} gammadot={} dt={} scheme={} skin={} solve_tolerance={} threads={} steps={}: {:.1} ns/atom-step ({:.3e} ns/atom per unit strain), {:.0} steps/s, {:.2} rebuilds/1000 steps, {:.2} solver iterations/step, {} of {} list builds split among threads, peak RSS {} ({:.0} B/particle), {}",
         a.n,
         a.phi,
         a.u,
@@ -101,6 +101,9 @@ fn measure(a: &BenchArgs, threads: usize) -> Result<()> {
         threads,
         a.steps,
         ns,
+        // A step advances the strain by gammadot dt: the cost that compares
+        // timesteps.
+        ns / (a.gammadot * a.dt),
         a.steps as f64 / secs,
         rebuilds,
         iters,
