@@ -208,17 +208,13 @@ impl NeighbourList {
                     let x = p.x + shift;
                     let c_lo = ((x - rl) / wx).floor() as i64;
                     let c_hi = ((x + rl) / wx).floor() as i64;
-                    for c in c_lo..=c_hi {
-                        let col = c.rem_euclid(ncx as i64) as usize;
-                        let cell = row * ncx + col;
-                        let members = &self.cell_members
-                            [self.cell_starts[cell] as usize..self.cell_starts[cell + 1] as usize];
-                        for &j in members {
-                            let j = j as usize;
-                            if j > i && accept(i, j) {
-                                self.neighbours.push(j as u32);
-                            }
-                        }
+                    // Cells are stored row by row, so the columns c_lo..=c_hi
+                    // of a row are one run of members, or two where the
+                    // columns wrap around the box.
+                    for (a, b) in column_runs(c_lo, c_hi, ncx) {
+                        let lo = self.cell_starts[row * ncx + a] as usize;
+                        let hi = self.cell_starts[row * ncx + b + 1] as usize;
+                        self.keep_accepted(i, lo..hi, &accept);
                     }
                 }
                 self.neighbours[first..].sort_unstable();
@@ -251,6 +247,30 @@ impl NeighbourList {
         Some(&self.cell_members)
     }
 
+    /// Appends to `neighbours` the members `cell_members[run]` that are
+    /// above `i` and that `accept(i, j)`, without a branch on either: every
+    /// candidate is written and the count advances by the mask (a cell's
+    /// members are few, and a mispredicted branch costs more than the test).
+    #[inline(always)]
+    fn keep_accepted(
+        &mut self,
+        i: usize,
+        run: std::ops::Range<usize>,
+        accept: &impl Fn(usize, usize) -> bool,
+    ) {
+        let base = self.neighbours.len();
+        let members = &self.cell_members[run];
+        self.neighbours.resize(base + members.len(), 0);
+        let out = &mut self.neighbours[base..];
+        let mut kept = 0;
+        for &j in members {
+            out[kept] = j;
+            let j = j as usize;
+            kept += usize::from((j > i) & accept(i, j));
+        }
+        self.neighbours.truncate(base + kept);
+    }
+
     /// Counting sort of particles into cells.
     fn bin<B: Boundary>(&mut self, positions: &[Vec2], boundary: &B, ncx: usize, ncy: usize) {
         let ncell = ncx * ncy;
@@ -277,6 +297,25 @@ impl NeighbourList {
     }
 }
 
+/// The columns `c_lo..=c_hi` (a window at most one box wide, possibly
+/// beyond either edge) as one or two inclusive runs inside `0..ncx`.
+fn column_runs(c_lo: i64, c_hi: i64, ncx: usize) -> impl Iterator<Item = (usize, usize)> {
+    let n = ncx as i64;
+    debug_assert!(
+        c_hi - c_lo < n,
+        "window {c_lo}..={c_hi} wider than {n} columns"
+    );
+    let (a, b) = (c_lo.rem_euclid(n), c_hi.rem_euclid(n));
+    let (first, second) = if a <= b {
+        ((a, b), None)
+    } else {
+        ((a, n - 1), Some((0, b)))
+    };
+    std::iter::once(first)
+        .chain(second)
+        .map(|(a, b)| (a as usize, b as usize))
+}
+
 /// The cell (row-major, `ncx` per row) of a position inside the box.
 #[inline(always)]
 fn cell_of<B: Boundary>(p: Vec2, boundary: &B, ncx: usize, ncy: usize) -> usize {
@@ -291,6 +330,31 @@ mod tests {
     use rand::{RngExt, SeedableRng};
     use rand_xoshiro::Xoshiro256PlusPlus;
     use rheodisk_boundary::LeesEdwards;
+
+    /// The runs of a column window visit each of its columns, taken modulo
+    /// the grid, exactly once, whichever edge the window crosses.
+    #[test]
+    fn column_runs_cover_the_window_once() {
+        for ncx in 3..7usize {
+            let n = ncx as i64;
+            for c_lo in -n..2 * n {
+                for width in 0..3.min(n) {
+                    let c_hi = c_lo + width;
+                    if c_hi >= 2 * n {
+                        continue;
+                    }
+                    let mut got: Vec<usize> = column_runs(c_lo, c_hi, ncx)
+                        .flat_map(|(a, b)| a..=b)
+                        .collect();
+                    let mut want: Vec<usize> =
+                        (c_lo..=c_hi).map(|c| c.rem_euclid(n) as usize).collect();
+                    got.sort_unstable();
+                    want.sort_unstable();
+                    assert_eq!(got, want, "ncx {ncx}, window {c_lo}..={c_hi}");
+                }
+            }
+        }
+    }
 
     fn random_positions(n: usize, lx: f64, ly: f64, seed: u64) -> Vec<Vec2> {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
