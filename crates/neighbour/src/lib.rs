@@ -247,10 +247,11 @@ impl NeighbourList {
         Some(&self.cell_members)
     }
 
-    /// Appends to `neighbours` the members `cell_members[run]` that are
-    /// above `i` and that `accept(i, j)`, without a branch on either: every
-    /// candidate is written and the count advances by the mask (a cell's
-    /// members are few, and a mispredicted branch costs more than the test).
+    /// Appends to `neighbours` the members `j` of `cell_members[run]` with
+    /// `j > i` (by index) and `accept(i, j)`, without a branch on either:
+    /// every candidate is written and the count advances by the mask (a run
+    /// holds a few disks, and a mispredicted branch costs more than the
+    /// test).
     #[inline(always)]
     fn keep_accepted(
         &mut self,
