@@ -55,8 +55,7 @@ pub struct NeighbourList {
     /// `owners[k]` is the particle `i` of the pair whose `j` is `neighbours[k]`:
     /// the list flattened, so a pair loop needs no nested loop.
     owners: Vec<u32>,
-    // cell grid scratch (a particle's cell is recomputed from its position
-    // where needed rather than stored: 4 bytes a particle less)
+    // cell grid scratch (see `Grid`)
     cell_starts: Vec<u32>,
     cell_members: Vec<u32>,
     strain_at_build: f64,
@@ -160,8 +159,6 @@ impl NeighbourList {
         self.check_box(boundary)?;
         let n = positions.len();
         let rl = self.list_range();
-        let ncx = (boundary.lx() / rl).floor() as usize;
-        let ncy = (boundary.ly() / rl).floor() as usize;
         self.starts.clear();
         self.neighbours.clear();
         self.starts.reserve(n + 1);
@@ -175,23 +172,15 @@ impl NeighbourList {
                 .norm_squared()
                 < r * r
         };
-        if ncx < 3 || ncy < 3 {
-            for i in 0..n {
-                for j in i + 1..n {
-                    if accept(i, j) {
-                        self.neighbours.push(j as u32);
-                    }
-                }
-                self.starts.push(self.neighbours.len() as u32);
-            }
-        } else {
-            self.bin(positions, boundary, ncx, ncy);
+        if let Some(grid) = Grid::new(boundary, rl) {
+            self.bin(positions, &grid);
+            let (ncx, ncy) = (grid.ncx, grid.ncy);
             let wx = boundary.lx() / ncx as f64;
             let offset = boundary.offset();
             for i in 0..n {
                 let first = self.neighbours.len();
                 let p = positions[i];
-                let cy = cell_of(p, boundary, ncx, ncy) / ncx;
+                let cy = grid.cell(p) / ncx;
                 for dy in [-1i64, 0, 1] {
                     let row = cy as i64 + dy;
                     // The image above is shifted by +offset: its members sit at
@@ -220,6 +209,15 @@ impl NeighbourList {
                 self.neighbours[first..].sort_unstable();
                 self.starts.push(self.neighbours.len() as u32);
             }
+        } else {
+            for i in 0..n {
+                for j in i + 1..n {
+                    if accept(i, j) {
+                        self.neighbours.push(j as u32);
+                    }
+                }
+                self.starts.push(self.neighbours.len() as u32);
+            }
         }
         self.owners.clear();
         for i in 0..n {
@@ -237,13 +235,8 @@ impl NeighbourList {
     /// the box has fewer than three cells along an axis (then the build
     /// searches all pairs and the order does not matter).
     pub fn cell_order<B: Boundary>(&mut self, positions: &[Vec2], boundary: &B) -> Option<&[u32]> {
-        let rl = self.list_range();
-        let ncx = (boundary.lx() / rl).floor() as usize;
-        let ncy = (boundary.ly() / rl).floor() as usize;
-        if ncx < 3 || ncy < 3 {
-            return None;
-        }
-        self.bin(positions, boundary, ncx, ncy);
+        let grid = Grid::new(boundary, self.list_range())?;
+        self.bin(positions, &grid);
         Some(&self.cell_members)
     }
 
@@ -273,12 +266,12 @@ impl NeighbourList {
     }
 
     /// Counting sort of particles into cells.
-    fn bin<B: Boundary>(&mut self, positions: &[Vec2], boundary: &B, ncx: usize, ncy: usize) {
-        let ncell = ncx * ncy;
+    fn bin(&mut self, positions: &[Vec2], grid: &Grid) {
+        let ncell = grid.ncx * grid.ncy;
         self.cell_starts.clear();
         self.cell_starts.resize(ncell + 1, 0);
         for &p in positions {
-            self.cell_starts[cell_of(p, boundary, ncx, ncy) + 1] += 1;
+            self.cell_starts[grid.cell(p) + 1] += 1;
         }
         for c in 0..ncell {
             self.cell_starts[c + 1] += self.cell_starts[c];
@@ -291,7 +284,7 @@ impl NeighbourList {
             self.cell_starts[c] = self.cell_starts[c + 1];
         }
         for (i, &p) in positions.iter().enumerate().rev() {
-            let slot = &mut self.cell_starts[cell_of(p, boundary, ncx, ncy)];
+            let slot = &mut self.cell_starts[grid.cell(p)];
             *slot -= 1;
             self.cell_members[*slot as usize] = i as u32;
         }
@@ -317,12 +310,42 @@ fn column_runs(c_lo: i64, c_hi: i64, ncx: usize) -> impl Iterator<Item = (usize,
         .map(|(a, b)| (a as usize, b as usize))
 }
 
-/// The cell (row-major, `ncx` per row) of a position inside the box.
-#[inline(always)]
-fn cell_of<B: Boundary>(p: Vec2, boundary: &B, ncx: usize, ncy: usize) -> usize {
-    let cx = ((p.x * (ncx as f64 / boundary.lx())) as usize).min(ncx - 1);
-    let cy = ((p.y * (ncy as f64 / boundary.ly())) as usize).min(ncy - 1);
-    cy * ncx + cx
+/// The cell grid: `ncx` by `ncy` cells of sides at least the list range,
+/// numbered row by row. A particle's cell is computed from its position
+/// where needed rather than stored (4 bytes a particle less).
+struct Grid {
+    ncx: usize,
+    ncy: usize,
+    /// Cells per unit length along `x` and `y`.
+    sx: f64,
+    sy: f64,
+}
+
+impl Grid {
+    /// The grid of cells at least `range` wide; `None` below three cells
+    /// along an axis (a cell search would then meet a cell twice).
+    fn new<B: Boundary>(boundary: &B, range: f64) -> Option<Self> {
+        let ncx = (boundary.lx() / range).floor() as usize;
+        let ncy = (boundary.ly() / range).floor() as usize;
+        (ncx >= 3 && ncy >= 3).then(|| Self::with_cells(boundary, ncx, ncy))
+    }
+
+    fn with_cells<B: Boundary>(boundary: &B, ncx: usize, ncy: usize) -> Self {
+        Self {
+            ncx,
+            ncy,
+            sx: ncx as f64 / boundary.lx(),
+            sy: ncy as f64 / boundary.ly(),
+        }
+    }
+
+    /// The cell of a position inside the box.
+    #[inline(always)]
+    fn cell(&self, p: Vec2) -> usize {
+        let cx = ((p.x * self.sx) as usize).min(self.ncx - 1);
+        let cy = ((p.y * self.sy) as usize).min(self.ncy - 1);
+        cy * self.ncx + cx
+    }
 }
 
 #[cfg(test)]
@@ -401,7 +424,7 @@ mod tests {
         let b = LeesEdwards::at_strain(lx, ly, 0.0, 0.4).unwrap();
         let mut nl = NeighbourList::new(1.4, 0.3).unwrap();
         let (ncx, ncy) = (10, 6);
-        nl.bin(&pos, &b, ncx, ncy);
+        nl.bin(&pos, &Grid::with_cells(&b, ncx, ncy));
         assert_eq!(nl.cell_starts[ncx * ncy] as usize, pos.len());
         let mut seen = vec![false; pos.len()];
         for c in 0..ncx * ncy {
