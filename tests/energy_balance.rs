@@ -206,7 +206,8 @@ fn report(label: &str, b: &Balance) {
 }
 
 /// Part (a) at one rate: the default scheme at `dt` balances within 2 %.
-fn default_scheme_balances(state: &serde_json::Value, rate: f64, strain: f64, dt: f64) {
+/// Returns the balance for the second-order check.
+fn default_scheme_balances(state: &serde_json::Value, rate: f64, strain: f64, dt: f64) -> Balance {
     let b = measure(state, rate, Scheme::ImplicitDamping, dt, strain);
     report(&format!("gammadot {rate:e} ImplicitDamping dt {dt}"), &b);
     // The window must be long enough that the plain ratio's noise is at most
@@ -233,44 +234,42 @@ fn default_scheme_balances(state: &serde_json::Value, rate: f64, strain: f64, dt
         b.closed,
         b.block_err
     );
+    b
+}
+
+/// The implicit scheme's energy error is second order in dt: the closed
+/// balance gap at `dt2` is `(dt2 / dt1)^2` times that at `dt1`, within 25 %
+/// (for dt = 0.1 and 0.2: a ratio in [3, 5], where a first-order error
+/// would give 2).
+fn assert_second_order(rate: f64, (dt1, b1): (f64, Balance), (dt2, b2): (f64, Balance)) {
+    let (g1, g2) = (b1.gap(), b2.gap());
+    let (ratio, want) = (g2 / g1, (dt2 / dt1).powi(2));
+    assert!(
+        (0.75 * want..=1.25 * want).contains(&ratio),
+        "gammadot = {rate:e}: gap {g1:.5} at dt = {dt1}, {g2:.5} at dt = {dt2}: ratio {ratio:.2}, second order wants {want:.2}"
+    );
 }
 
 /// (a) gammadot = 1e-2, window strain 10 (T = 1000), at dt = 0.1 and at the
-/// default dt = 0.2. Measured: ratio 1.0042 / 1.0081 (noise 0.0022 / 0.0023),
-/// closed 1.0019 / 1.0075 +- 0.0001.
+/// default dt = 0.2, and the second order of the gap. Measured: ratio
+/// 1.0042 / 1.0081 (noise 0.0022 / 0.0023), closed 1.0019 / 1.0075 +- 0.0001:
+/// gaps -0.19 % and -0.75 % (and -1.71 % at dt = 0.3: ratios 3.9 and 2.3,
+/// against 4 and 2.25 for dt^2).
 #[test]
 fn implicit_damping_balances_at_default_dt_gammadot_1e_2() {
-    default_scheme_balances(state_fast(), 1e-2, 10.0, 0.1);
-    default_scheme_balances(state_fast(), 1e-2, 10.0, DEFAULT_DT);
+    let coarse = default_scheme_balances(state_fast(), 1e-2, 10.0, 0.1);
+    let default = default_scheme_balances(state_fast(), 1e-2, 10.0, DEFAULT_DT);
+    assert_second_order(1e-2, (0.1, coarse), (DEFAULT_DT, default));
 }
 
-/// (a) gammadot = 1e-3, window strain 6 (T = 6000), at dt = 0.1 and 0.2.
-/// Measured: ratio 1.0011 / 1.0062 (noise 0.0025 / 0.0031), closed 1.0021 /
-/// 1.0079 +- 0.0001.
+/// (a) gammadot = 1e-3, window strain 6 (T = 6000), at dt = 0.1 and 0.2, and
+/// the second order of the gap. Measured: ratio 1.0011 / 1.0062 (noise
+/// 0.0025 / 0.0031), closed 1.0021 / 1.0079 +- 0.0001 (gap ratio 3.8).
 #[test]
 fn implicit_damping_balances_at_default_dt_gammadot_1e_3() {
-    default_scheme_balances(state_slow(), 1e-3, 6.0, 0.1);
-    default_scheme_balances(state_slow(), 1e-3, 6.0, DEFAULT_DT);
-}
-
-/// The implicit scheme's energy error is second order in dt: its closed
-/// balance gap at dt = 0.2 is about four times that at dt = 0.1 (a first
-/// order error would double it). Measured at gammadot = 1e-2: -0.19 %,
-/// -0.75 %, -1.71 % at dt = 0.1, 0.2, 0.3 (ratios 3.9 and 2.3, against 4 and
-/// 2.25 for dt^2).
-#[test]
-fn implicit_damping_gap_is_second_order_in_dt() {
-    let gap = |dt: f64| {
-        let b = measure(state_fast(), 1e-2, Scheme::ImplicitDamping, dt, 10.0);
-        report(&format!("gammadot 1e-2 ImplicitDamping dt {dt}"), &b);
-        b.gap()
-    };
-    let (g1, g2) = (gap(0.1), gap(0.2));
-    let ratio = g2 / g1;
-    assert!(
-        (3.0..=5.0).contains(&ratio),
-        "gap {g1:.5} at dt = 0.1, {g2:.5} at dt = 0.2: ratio {ratio:.2}, second order wants ~4"
-    );
+    let coarse = default_scheme_balances(state_slow(), 1e-3, 6.0, 0.1);
+    let default = default_scheme_balances(state_slow(), 1e-3, 6.0, DEFAULT_DT);
+    assert_second_order(1e-3, (0.1, coarse), (DEFAULT_DT, default));
 }
 
 /// The default solve tolerance is tight enough: the closed balance at
