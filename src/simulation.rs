@@ -11,14 +11,13 @@ use rheodisk_potential::{HarmonicAttractive, PairPotential};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
-/// A running simulation behind one dynamic call per step: the concrete
-/// potential, damping and box are fixed when it is built, and the step under
-/// this trait is fully monomorphised.
+/// A running simulation behind one dynamic call per batch of steps: the
+/// concrete potential, damping and box are fixed when it is built, and the
+/// step under this trait is fully monomorphised.
 pub trait Dynamics: Send {
-    /// Advances one step; with `observe`, gathers the pair sums at its end.
-    fn step(&mut self, observe: bool) -> Result<(), IntegrateError>;
-    /// Advances `steps` steps, the last one observing when `observe_last`
-    /// (a batch: the integrator's threads stay up through it).
+    /// Advances `steps` steps, the last one gathering the pair sums at its
+    /// end when `observe_last` (a batch: the integrator's threads stay up
+    /// through it).
     fn run(&mut self, steps: u64, observe_last: bool) -> Result<(), IntegrateError>;
     /// The current state for observers (pair sums of the last observed step).
     fn snapshot(&self) -> Snapshot<'_>;
@@ -40,10 +39,6 @@ where
     D: PairDamping + 'static,
     B: Boundary + Serialize + 'static,
 {
-    fn step(&mut self, observe: bool) -> Result<(), IntegrateError> {
-        Integrator::step(self, observe)
-    }
-
     fn run(&mut self, steps: u64, observe_last: bool) -> Result<(), IntegrateError> {
         Integrator::run(self, steps, observe_last)
     }
