@@ -121,6 +121,10 @@ pub struct IntegratorSpec {
     pub scheme: Scheme,
     /// Neighbour-list skin (units of `d_s`).
     pub skin: f64,
+    /// Thinnest skin of the active pairs, the subset of the list the pair
+    /// passes evaluate (units of `d_s`; capped at `skin`). A performance
+    /// setting only: the run gives the same bits for any value.
+    pub active_skin: f64,
     /// Relative tolerance of the `ImplicitDamping` solve: the end-of-step
     /// velocities are right to this fraction, in the kinetic-energy norm.
     pub solve_tolerance: f64,
@@ -135,6 +139,7 @@ impl Default for IntegratorSpec {
             dt: crate::simulation::DEFAULT_DT,
             scheme: Scheme::default(),
             skin: 0.3,
+            active_skin: rheodisk_neighbour::DEFAULT_ACTIVE_SKIN,
             solve_tolerance: rheodisk_integrate::DEFAULT_SOLVE_TOLERANCE,
             threads: 1,
         }
@@ -351,6 +356,7 @@ impl RunConfig {
             ));
         }
         check_positive("integrator.skin", self.integrator.skin)?;
+        check_positive("integrator.active_skin", self.integrator.active_skin)?;
         if self.integrator.threads == 0 {
             return Err(E::out_of_range(
                 "integrator.threads",

@@ -40,6 +40,7 @@ impl RunConfig {
             .dt(self.integrator.dt)
             .scheme(self.integrator.scheme)
             .skin(self.integrator.skin)
+            .active_skin(self.integrator.active_skin)
             .solve_tolerance(self.integrator.solve_tolerance)
             .threads(self.integrator.threads)
             .relax(self.relax)
@@ -136,6 +137,9 @@ pub struct Summary {
     pub steps: u64,
     /// Neighbour-list builds (this session of the run).
     pub rebuilds: u64,
+    /// Refreshes of the list's active pairs, builds included (this session).
+    #[serde(default)]
+    pub refreshes: u64,
     /// Wall time of the whole run, seconds.
     pub wall_seconds: f64,
     /// Program version.
@@ -189,6 +193,7 @@ impl Summary {
             dissipation,
             steps,
             rebuilds: info.rebuilds,
+            refreshes: info.refreshes,
             wall_seconds,
             program_version: crate::VERSION.to_owned(),
         })

@@ -25,6 +25,9 @@ pub trait Dynamics: Send {
     fn state_json(&self) -> serde_json::Value;
     /// Work counters.
     fn info(&self) -> StepInfo;
+    /// Pairs the pair passes evaluate now (the neighbour list's active
+    /// pairs).
+    fn active_pairs(&self) -> usize;
     /// Steps done.
     fn steps(&self) -> u64;
     /// Accumulated strain.
@@ -62,6 +65,10 @@ where
 
     fn info(&self) -> StepInfo {
         Integrator::info(self)
+    }
+
+    fn active_pairs(&self) -> usize {
+        self.neighbour_list().active_len()
     }
 
     fn steps(&self) -> u64 {
@@ -119,6 +126,7 @@ impl Simulation {
             dt: DEFAULT_DT,
             scheme: Scheme::default(),
             skin: 0.3,
+            active_skin: rheodisk_neighbour::DEFAULT_ACTIVE_SKIN,
             solve_tolerance: rheodisk_integrate::DEFAULT_SOLVE_TOLERANCE,
             threads: 1,
             relax: None,
@@ -199,6 +207,7 @@ pub struct SimulationBuilder<P, D> {
     dt: f64,
     scheme: Scheme,
     skin: f64,
+    active_skin: f64,
     solve_tolerance: f64,
     threads: usize,
     relax: Option<FireParams>,
@@ -243,6 +252,7 @@ impl<P: PairPotential + 'static, D: PairDamping + 'static> SimulationBuilder<P, 
             dt: self.dt,
             scheme: self.scheme,
             skin: self.skin,
+            active_skin: self.active_skin,
             solve_tolerance: self.solve_tolerance,
             threads: self.threads,
             relax: self.relax,
@@ -274,6 +284,13 @@ impl<P: PairPotential + 'static, D: PairDamping + 'static> SimulationBuilder<P, 
     /// Neighbour-list skin.
     pub fn skin(mut self, skin: f64) -> Self {
         self.skin = skin;
+        self
+    }
+
+    /// Thinnest skin of the list's active pairs (see
+    /// [`Integrator::with_active_skin`]; capped at the skin).
+    pub fn active_skin(mut self, active_skin: f64) -> Self {
+        self.active_skin = active_skin;
         self
     }
 
@@ -406,6 +423,7 @@ impl<P: PairPotential + 'static, D: PairDamping + 'static> SimulationBuilder<P, 
             self.skin,
             state,
         )?
+        .with_active_skin(self.active_skin)?
         .with_solve_tolerance(self.solve_tolerance)?
         .with_threads(self.threads)?;
         Ok(Simulation {

@@ -52,14 +52,28 @@ fn brute_force(
 }
 
 fn listed(nlist: &NeighbourList) -> Pairs {
-    let v: Vec<(usize, usize)> = nlist.pairs().collect();
+    as_set(nlist.pairs().collect())
+}
+
+/// The list's active pairs as a set, checked for duplicates and order.
+fn active(nlist: &NeighbourList) -> Pairs {
+    let v: Vec<(usize, usize)> = nlist.active_pairs().collect();
+    assert!(v.is_sorted(), "active pairs out of list order");
+    as_set(v)
+}
+
+fn as_set(v: Vec<(usize, usize)>) -> Pairs {
     let set: Pairs = v.iter().copied().collect();
     assert_eq!(set.len(), v.len(), "a pair is listed twice");
     assert!(v.iter().all(|&(i, j)| i < j), "pairs must have i < j");
     set
 }
 
-/// Builds the list and compares it with the brute force, as sets.
+const ACTIVE_FRACTION: f64 = 0.37;
+
+/// Builds the list and compares its candidates (within `cutoff + skin`) and
+/// its active pairs (within `cutoff + 0.37 skin`, a fraction that puts no
+/// test disk exactly on the active range) with the brute force, as sets.
 fn check_list(
     pos: &[Vec2],
     diam: &[f64],
@@ -70,6 +84,7 @@ fn check_list(
     let pot = HarmonicAttractive::new(u).unwrap();
     let max_d = diam.iter().cloned().fold(0.0, f64::max);
     let mut nlist = NeighbourList::new(pot.range(max_d), skin).unwrap();
+    nlist.set_active_skin(ACTIVE_FRACTION * skin).unwrap();
     nlist
         .build(pos, diam, boundary, |d| pot.range(d))
         .map_err(|e| e.to_string())?;
@@ -79,8 +94,31 @@ fn check_list(
         strain: boundary.strain(),
         rate: boundary.shear_rate(),
     };
-    let want = brute_force(pos, diam, &lattice, |d| pot.range(d), skin);
-    let got = listed(&nlist);
+    compare(pos, diam, boundary, &lattice, u, skin, listed(&nlist))?;
+    let got = compare(
+        pos,
+        diam,
+        boundary,
+        &lattice,
+        u,
+        ACTIVE_FRACTION * skin,
+        active(&nlist),
+    )?;
+    Ok(got)
+}
+
+/// Compares `got` with the brute-force pairs within `cutoff + skin`.
+fn compare(
+    pos: &[Vec2],
+    diam: &[f64],
+    boundary: &LeesEdwards,
+    lattice: &Lattice,
+    u: f64,
+    skin: f64,
+    got: Pairs,
+) -> Result<usize, String> {
+    let pot = HarmonicAttractive::new(u).unwrap();
+    let want = brute_force(pos, diam, lattice, |d| pot.range(d), skin);
     if want != got {
         let missing: Vec<_> = want.difference(&got).take(5).collect();
         let extra: Vec<_> = got.difference(&want).take(5).collect();
@@ -381,10 +419,11 @@ fn gapped_start(
 }
 
 /// Runs a sheared integrator and checks after every step that each pair
-/// within its interaction range (brute force, current positions) is in the
-/// integrator's list: the rebuild-on-need criterion never misses a pair.
-/// Returns the number of list builds, the strain done and how often the
-/// offset wrapped.
+/// within its interaction range (brute force, current positions) is among
+/// the active pairs of the integrator's list, the pairs its pair passes
+/// evaluate: the rebuild and refresh criteria never miss a pair. Returns
+/// the numbers of list builds and of refreshes between builds, the strain
+/// done and how often the offset wrapped.
 fn run_and_check<D: rheodisk::PairDamping>(
     damping: D,
     scheme: Scheme,
@@ -392,7 +431,7 @@ fn run_and_check<D: rheodisk::PairDamping>(
     u: f64,
     skin: f64,
     steps: usize,
-) -> Result<(u64, f64, u32), String> {
+) -> Result<(u64, u64, f64, u32), String> {
     let (lx, ly, rate) = (boundary.lx(), boundary.ly(), boundary.shear_rate());
     let pot = HarmonicAttractive::new(u).unwrap();
     let state = State {
@@ -427,21 +466,24 @@ fn run_and_check<D: rheodisk::PairDamping>(
             |d| pot.range(d),
             0.0,
         );
-        let got = listed(integ.neighbour_list());
+        let got = active(integ.neighbour_list());
         if let Some(&(i, j)) = within.difference(&got).next() {
             let (dr, _) = lattice.nearest(s.particles.pos[i], s.particles.pos[j]);
             return Err(format!(
                 "step {}: pair ({i}, {j}) at r = {} within range {} is not listed \
-                 ({} builds so far)",
+                 ({} builds and {} refreshes so far)",
                 s.step,
                 dr.norm(),
                 pot.range(0.5 * (s.particles.diameter[i] + s.particles.diameter[j])),
-                integ.neighbour_list().builds()
+                integ.neighbour_list().builds(),
+                integ.neighbour_list().refreshes()
             ));
         }
     }
+    let list = integ.neighbour_list();
     Ok((
-        integ.neighbour_list().builds(),
+        list.builds(),
+        list.refreshes() - list.builds(),
         integ.state().boundary.strain() - boundary.strain(),
         offsets_wrapped,
     ))
@@ -460,12 +502,13 @@ proptest! {
         seed in any::<u64>(),
     ) {
         let scheme = if implicit { Scheme::ImplicitDamping } else { Scheme::VelocityVerlet };
-        let (builds, strain, wraps) = run_and_check(
+        let (builds, refreshes, strain, wraps) = run_and_check(
             OverlapDamping { b: 2.0 }, scheme, random_start(n, phi, 0.2, 0.05, seed), u, skin, 300,
         ).map_err(TestCaseError::fail)?;
         // The criterion was exercised: the list was rebuilt along the way,
         // and a strain of 1.5 in a square box wraps the offset at least once.
         prop_assert!(builds > 2, "only {builds} builds over strain {strain}");
+        prop_assert!(refreshes > 0, "no refresh between {builds} builds");
         prop_assert!(wraps >= 1, "offset never wrapped over strain {strain}");
     }
 }
@@ -477,7 +520,7 @@ proptest! {
 #[test]
 fn rebuild_criterion_undamped_fast_particles() {
     for (seed, skin) in [(1, 0.1), (2, 0.4)] {
-        let (builds, strain, wraps) = run_and_check(
+        let (builds, _, strain, wraps) = run_and_check(
             NoDamping,
             Scheme::VelocityVerlet,
             random_start(120, 0.3, 0.3, 0.1, seed),
@@ -500,7 +543,7 @@ fn rebuild_criterion_undamped_fast_particles() {
 fn rebuild_criterion_affine_flow() {
     for (seed, skin, phi) in [(11, 0.05, 0.2), (12, 0.1, 0.3), (13, 0.3, 0.25)] {
         let u = 5e-3;
-        let (builds, strain, _) = run_and_check(
+        let (builds, refreshes, strain, _) = run_and_check(
             OverlapDamping { b: 2.0 },
             Scheme::ImplicitDamping,
             gapped_start(200, phi, u, 0.5 * skin, 0.05, seed),
@@ -510,5 +553,6 @@ fn rebuild_criterion_affine_flow() {
         )
         .unwrap_or_else(|e| panic!("{e}"));
         assert!(builds > 5, "{builds} builds over strain {strain}");
+        assert!(refreshes > 0, "no refresh between {builds} builds");
     }
 }

@@ -28,7 +28,7 @@ fn final_state(threads: usize, scheme: Scheme) -> (serde_json::Value, PairSums) 
     let info = sim.dynamics().info();
     assert!(info.rebuilds > 3, "the run must rebuild its list: {info:?}");
     assert!(
-        info.serial_builds < info.rebuilds,
+        info.serial_refreshes < info.refreshes,
         "some lists must be split among threads: {info:?}"
     );
     (sim.dynamics().state_json(), last)

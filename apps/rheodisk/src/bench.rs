@@ -34,6 +34,9 @@ pub struct BenchArgs {
     /// Neighbour-list skin.
     #[arg(long, default_value_t = 0.3)]
     skin: f64,
+    /// Thinnest skin of the active pairs (capped at the skin).
+    #[arg(long, default_value_t = rheodisk::neighbour::DEFAULT_ACTIVE_SKIN)]
+    active_skin: f64,
     /// Damping scheme: implicit (default) or verlet.
     #[arg(long, default_value = "implicit")]
     scheme: String,
@@ -70,6 +73,7 @@ fn measure(a: &BenchArgs, threads: usize) -> Result<()> {
         .dt(a.dt)
         .scheme(scheme)
         .skin(a.skin)
+        .active_skin(a.active_skin)
         .solve_tolerance(a.solve_tolerance)
         .threads(threads)
         .relax(Some(rheodisk::FireParams {
@@ -89,7 +93,7 @@ fn measure(a: &BenchArgs, threads: usize) -> Result<()> {
     let rebuilds = (after.rebuilds - before.rebuilds) as f64 * 1000.0 / a.steps as f64;
     let iters = (after.solver_iterations - before.solver_iterations) as f64 / a.steps as f64;
     println!(
-        "rheodisk bench: N={} phi={} u={} gammadot={} dt={} scheme={} skin={} solve_tolerance={} threads={} steps={}: {:.1} ns/atom-step ({:.3e} ns/atom per unit strain), {:.0} steps/s, {:.2} rebuilds/1000 steps, {:.2} solver iterations/step, {} of {} list builds split among threads, peak RSS {} ({:.0} B/particle), {}",
+        "rheodisk bench: N={} phi={} u={} gammadot={} dt={} scheme={} skin={} active_skin={} solve_tolerance={} threads={} steps={}: {:.1} ns/atom-step ({:.3e} ns/atom per unit strain), {:.0} steps/s, {:.2} rebuilds/1000 steps, {:.2} refreshes/1000 steps, {:.2} active pairs/particle, {:.2} solver iterations/step, {} of {} refreshes split among threads, peak RSS {} ({:.0} B/particle), {}",
         a.n,
         a.phi,
         a.u,
@@ -97,6 +101,7 @@ fn measure(a: &BenchArgs, threads: usize) -> Result<()> {
         a.dt,
         a.scheme,
         a.skin,
+        a.active_skin,
         a.solve_tolerance,
         threads,
         a.steps,
@@ -106,9 +111,11 @@ fn measure(a: &BenchArgs, threads: usize) -> Result<()> {
         ns / (a.gammadot * a.dt),
         a.steps as f64 / secs,
         rebuilds,
+        (after.refreshes - before.refreshes) as f64 * 1000.0 / a.steps as f64,
+        sim.dynamics().active_pairs() as f64 / a.n as f64,
         iters,
-        (after.rebuilds - before.rebuilds) - (after.serial_builds - before.serial_builds),
-        after.rebuilds - before.rebuilds,
+        (after.refreshes - before.refreshes) - (after.serial_refreshes - before.serial_refreshes),
+        after.refreshes - before.refreshes,
         peak_rss()
             .map(|b| format!("{:.1} MiB", b as f64 / 1048576.0))
             .unwrap_or_else(|| "n/a".into()),

@@ -45,15 +45,18 @@ pub struct State<B> {
 /// Counters of work done, for benchmarks and progress displays.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct StepInfo {
-    /// Neighbour-list builds.
+    /// Neighbour-list builds (cell searches).
     pub rebuilds: u64,
     /// Conjugate-gradient iterations of the implicit damping solve, summed.
     pub solver_iterations: u64,
-    /// Builds whose list the pair passes could not split among threads
-    /// (one stripe, or a pair that skips a stripe): their steps' pair
-    /// passes ran on one thread.
+    /// Refreshes of the active pairs, builds included.
     #[serde(default)]
-    pub serial_builds: u64,
+    pub refreshes: u64,
+    /// Refreshes whose active pairs the pair passes could not split among
+    /// threads (one stripe, or a pair that skips a stripe): their steps'
+    /// pair passes ran on one thread.
+    #[serde(default, alias = "serial_builds")]
+    pub serial_refreshes: u64,
 }
 
 /// Default relative residual at which the implicit damping solve stops:
@@ -103,8 +106,17 @@ pub struct Integrator<P, D, B> {
     solve_tolerance: f64,
     state: State<B>,
     nlist: NeighbourList,
-    /// Peculiar displacement since the last list build.
-    displacement: Vec<Vec2>,
+    /// Sums, over the steps since the last list build and since the last
+    /// refresh of its active pairs, of the largest peculiar step of a disk:
+    /// bounds on any disk's displacement since then (the triangle
+    /// inequality), for the rebuild and refresh criteria. No per-disk
+    /// displacement is kept: in sheared athermal flow the fastest disks
+    /// move ballistically over a list's life, and the bound asks for the
+    /// same rebuilds as per-disk displacements did (docs/performance.md).
+    moved_since_build: f64,
+    moved_since_refresh: f64,
+    /// The step of the last list build.
+    step_at_build: u64,
     sums: PairSums,
     info: StepInfo,
     /// The units of parallel work, and the order of every sum.
@@ -169,7 +181,9 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
             solve_tolerance: DEFAULT_SOLVE_TOLERANCE,
             state,
             nlist,
-            displacement: vec![Vec2::zeros(); n],
+            moved_since_build: 0.0,
+            moved_since_refresh: 0.0,
+            step_at_build: 0,
             sums: PairSums::default(),
             info: StepInfo::default(),
             stripes: Stripes::new(n),
@@ -191,6 +205,18 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
             me.evaluate::<true>();
         }
         Ok(me)
+    }
+
+    /// Sets the thinnest skin of the active pairs, the pairs the pair passes
+    /// evaluate (see [`NeighbourList::pace`]; default
+    /// [`rheodisk_neighbour::DEFAULT_ACTIVE_SKIN`]), capped at the list's
+    /// skin, and refreshes them with it. A performance setting only: the
+    /// forces do not depend on it, bit for bit.
+    pub fn with_active_skin(mut self, active_skin: f64) -> Result<Self, IntegrateError> {
+        self.nlist
+            .set_active_skin(active_skin.min(self.nlist.skin()))?;
+        self.refresh();
+        Ok(self)
     }
 
     /// Sets the relative tolerance of the implicit damping solve (default
@@ -281,21 +307,45 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         &self.sums
     }
 
+    /// Builds the list (and with it the active pairs), its active skin
+    /// paced by the last build.
     fn rebuild(&mut self) -> Result<(), IntegrateError> {
         let pot = self.potential;
         let p = &self.state.particles;
+        if self.info.rebuilds > 0 {
+            self.nlist.pace(
+                self.state.step - self.step_at_build,
+                self.moved_since_build,
+                self.state.boundary.strain(),
+            );
+        }
+        self.step_at_build = self.state.step;
         self.nlist
             .build(&p.pos, &p.diameter, &self.state.boundary, |d| pot.range(d))?;
-        let (owners, neighbours) = self.nlist.flat();
+        self.info.rebuilds += 1;
+        self.moved_since_build = 0.0;
+        self.assign_active();
+        Ok(())
+    }
+
+    /// Refreshes the active pairs.
+    fn refresh(&mut self) {
+        let pot = self.potential;
+        let p = &self.state.particles;
+        self.nlist
+            .refresh(&p.pos, &p.diameter, &self.state.boundary, |d| pot.range(d));
+        self.assign_active();
+    }
+
+    /// Cuts the fresh active pairs into stripes.
+    fn assign_active(&mut self) {
+        let (owners, neighbours) = self.nlist.active();
         self.stripes.assign(owners, neighbours);
         if !self.stripes.colourable() {
-            self.info.serial_builds += 1;
+            self.info.serial_refreshes += 1;
         }
-        self.displacement
-            .iter_mut()
-            .for_each(|d| *d = Vec2::zeros());
-        self.info.rebuilds += 1;
-        Ok(())
+        self.info.refreshes += 1;
+        self.moved_since_refresh = 0.0;
     }
 
     /// Advances one step of `dt` on the calling thread. With `observe`, the
@@ -360,11 +410,14 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
             );
             return Err(self.blow_up(worst, moved, limit));
         }
-        if self
-            .nlist
-            .must_rebuild(drift.max_disp2.sqrt(), self.state.boundary.strain())
-        {
+        let moved = drift.max_step2.sqrt();
+        self.moved_since_build += moved;
+        self.moved_since_refresh += moved;
+        let strain = self.state.boundary.strain();
+        if self.nlist.must_rebuild(self.moved_since_build, strain) {
             self.rebuild()?;
+        } else if self.nlist.must_refresh(self.moved_since_refresh, strain) {
+            self.refresh();
         }
         self.state.step += 1;
         self.state.time += dt;
@@ -437,7 +490,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
     }
 
     /// The kick-drift pass ([`kernel::kick_drift`]) stripe by stripe; the
-    /// largest displacements and the predictor's norm over all stripes.
+    /// largest step and the predictor's norm over all stripes.
     fn kick_drift(
         &mut self,
         team: &Team<'_>,
@@ -456,14 +509,13 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
             stripes
                 .split(&mut p.pos)
                 .zip(stripes.split(&mut p.vel))
-                .zip(stripes.split(&mut self.displacement))
                 .zip(stripes.split(&mut self.scratch.acc))
                 .zip(&mut self.per_stripe)
-                .map(|((((pos, vel), disp), acc), part)| Some((pos, vel, disp, acc, part))),
+                .map(|(((pos, vel), acc), part)| Some((pos, vel, acc, part))),
         );
         team.run(&|m| {
             for s in stripes.of_member(m, members) {
-                let (pos, vel, disp, acc, part) = work.take(s);
+                let (pos, vel, acc, part) = work.take(s);
                 let r = stripes.disks(s);
                 let d = arch.dispatch(kernel::KickDrift {
                     pos,
@@ -472,25 +524,22 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
                     correction: &correction[r.clone()],
                     inv_mass: &inv_mass[r.clone()],
                     mass: &mass[r.clone()],
-                    disp,
                     acc,
                     after,
                     rate,
                     dt,
                     predict: implicit,
                 });
-                part.partial[..3].copy_from_slice(&[d.max_disp2, d.max_step2, d.norm]);
+                part.partial[..2].copy_from_slice(&[d.max_step2, d.norm]);
             }
         });
         let mut total = kernel::Drift {
-            max_disp2: 0.0,
             max_step2: 0.0,
             norm: 0.0,
         };
         for part in &self.per_stripe {
-            let [d2, s2, norm, _] = part.partial;
+            let [s2, norm, ..] = part.partial;
             // (A stripe reports a non-finite step as infinite.)
-            total.max_disp2 = total.max_disp2.max(d2);
             total.max_step2 = total.max_step2.max(s2);
             total.norm += norm;
         }
@@ -505,7 +554,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         let stripes = &self.stripes;
         let arch = self.arch;
         let p = &self.state.particles;
-        let (owners, neighbours) = self.nlist.flat();
+        let (owners, neighbours) = self.nlist.active();
         let (potential, damping, boundary) = (&self.potential, &self.damping, &self.state.boundary);
         let h = 0.5 * self.dt;
         let pass = |s: usize, part: &mut StripeScratch, force: &mut Window<'_, Vec2>| {

@@ -150,9 +150,7 @@ impl std::fmt::Debug for Block {
 
 /// What the kick-drift pass reports.
 pub(crate) struct Drift {
-    /// Largest squared peculiar displacement since the list build.
-    pub max_disp2: f64,
-    /// Largest squared displacement of this step.
+    /// Largest squared peculiar displacement of a disk in this step.
     pub max_step2: f64,
     /// `sum m |c|^2` of the velocities left in `vel`, the implicit solve's
     /// scale (0 without `predict`).
@@ -167,7 +165,6 @@ pub(crate) struct KickDrift<'a, B> {
     pub correction: &'a [Vec2],
     pub inv_mass: &'a [f64],
     pub mass: &'a [f64],
-    pub disp: &'a mut [Vec2],
     pub acc: &'a mut [Vec2],
     pub after: &'a B,
     pub rate: f64,
@@ -187,7 +184,6 @@ impl<B: Boundary> pulp::WithSimd for KickDrift<'_, B> {
             self.correction,
             self.inv_mass,
             self.mass,
-            self.disp,
             self.acc,
             self.after,
             self.rate,
@@ -211,7 +207,6 @@ pub(crate) fn kick_drift<B: Boundary>(
     correction: &[Vec2],
     inv_mass: &[f64],
     mass: &[f64],
-    disp: &mut [Vec2],
     acc: &mut [Vec2],
     after: &B,
     rate: f64,
@@ -227,16 +222,14 @@ pub(crate) fn kick_drift<B: Boundary>(
     } else {
         correction
     };
-    let (vel, force, inv_mass, mass, disp, acc) = (
+    let (vel, force, inv_mass, mass, acc) = (
         &mut vel[..n],
         &force[..n],
         &inv_mass[..n],
         &mass[..n],
-        &mut disp[..n],
         &mut acc[..n],
     );
-    let (mut max_disp2, mut max_step2, mut norm) =
-        (Lanes::default(), Lanes::default(), Lanes::default());
+    let (mut max_step2, mut norm) = (Lanes::default(), Lanes::default());
     // No data-dependent branch in the loop: maxima by selection, a NaN or
     // infinite step and a disk outside the box as flags.
     let (mut not_finite, mut outside) = (false, false);
@@ -258,11 +251,6 @@ pub(crate) fn kick_drift<B: Boundary>(
                 cs
             };
             vel[i] = g;
-            let d = disp[i] + step;
-            disp[i] = d;
-            let d2 = d.norm_squared();
-            let m = max_disp2.0[l];
-            max_disp2.0[l] = if d2 > m { d2 } else { m };
             let s2 = step.norm_squared();
             let m = max_step2.0[l];
             max_step2.0[l] = if s2 > m { s2 } else { m };
@@ -286,7 +274,6 @@ pub(crate) fn kick_drift<B: Boundary>(
     }
     let max = |a: Lanes| a.0.iter().fold(0.0_f64, |m, &x| m.max(x));
     Drift {
-        max_disp2: max(max_disp2),
         // NaN or infinite steps count as too large.
         max_step2: if not_finite {
             f64::INFINITY

@@ -17,6 +17,15 @@
 //! strain `dg` since then, a pair's separation changed by at most
 //! `|D_i| + |D_j| + |dg| r_list`; [`NeighbourList::must_rebuild`] asks for a
 //! rebuild when `2 max|D| + |dg| r_list` reaches the skin.
+//!
+//! Two levels: the cell search stores the *candidates* (within
+//! `cutoff + skin`), and [`NeighbourList::refresh`] keeps of them the
+//! *active* pairs, within `cutoff + active_skin` (a thinner skin), in the
+//! same order. The pair passes run over the active pairs only: at a low
+//! rate most candidates sit in the thick skin, and a refresh (one pass over
+//! the candidates) is far cheaper than a cell search.
+//! [`NeighbourList::must_refresh`] is the same criterion with the active
+//! skin and the displacements since the refresh.
 
 #![warn(missing_docs)]
 
@@ -42,24 +51,51 @@ pub enum NeighbourError {
         /// The value given.
         skin: f64,
     },
+    /// The active skin must be positive and at most the skin.
+    #[error("active_skin = {active_skin}: must be finite, > 0 and <= skin = {skin}")]
+    BadActiveSkin {
+        /// The value given.
+        active_skin: f64,
+        /// The list's skin.
+        skin: f64,
+    },
 }
+
+/// The thinnest active skin by default, unless the skin is thinner (then
+/// the skin): at phi = 0.82, u = 2e-4 it keeps 2.0 pairs a disk of the 2.6
+/// candidates of a skin of 0.3 (see docs/performance.md).
+pub const DEFAULT_ACTIVE_SKIN: f64 = 0.02;
+
+/// Fewest steps between refreshes that [`NeighbourList::pace`] aims at: a
+/// refresh costs about as much as a pair pass over the candidates, so
+/// refreshing more often than every few steps costs more than the
+/// dropped pairs save.
+pub const REFRESH_STEPS: f64 = 20.0;
 
 /// Verlet half list in compressed-row form, plus the cell grid used to build it.
 #[derive(Debug, Clone, Default)]
 pub struct NeighbourList {
     skin: f64,
+    /// The active skin now (see [`NeighbourList::pace`]) and the thinnest
+    /// allowed.
+    active_skin: f64,
+    min_active_skin: f64,
     max_cutoff: f64,
-    /// `starts[i]..starts[i+1]` indexes the neighbours `j > i` of `i`.
+    /// `starts[i]..starts[i+1]` indexes the candidates `j > i` of `i`.
     starts: Vec<u32>,
     neighbours: Vec<u32>,
-    /// `owners[k]` is the particle `i` of the pair whose `j` is `neighbours[k]`:
-    /// the list flattened, so a pair loop needs no nested loop.
-    owners: Vec<u32>,
+    /// The active pairs, flattened: pair `k` is
+    /// `(active_owners[k], active_neighbours[k])`, so a pair loop needs no
+    /// nested loop.
+    active_owners: Vec<u32>,
+    active_neighbours: Vec<u32>,
     // cell grid scratch (see `Grid`)
     cell_starts: Vec<u32>,
     cell_members: Vec<u32>,
     strain_at_build: f64,
+    strain_at_refresh: f64,
     builds: u64,
+    refreshes: u64,
 }
 
 impl NeighbourList {
@@ -71,14 +107,55 @@ impl NeighbourList {
         }
         Ok(Self {
             skin,
+            active_skin: skin.min(DEFAULT_ACTIVE_SKIN),
+            min_active_skin: skin.min(DEFAULT_ACTIVE_SKIN),
             max_cutoff,
             ..Self::default()
         })
     }
 
-    /// The skin.
+    /// Sets the thinnest active skin (default the smaller of
+    /// [`DEFAULT_ACTIVE_SKIN`] and the skin), and the active skin to it; it
+    /// takes effect at the next refresh. `active_skin = skin` makes every
+    /// candidate active.
+    pub fn set_active_skin(&mut self, active_skin: f64) -> Result<(), NeighbourError> {
+        if !(active_skin.is_finite() && active_skin > 0.0 && active_skin <= self.skin) {
+            return Err(NeighbourError::BadActiveSkin {
+                active_skin,
+                skin: self.skin,
+            });
+        }
+        self.active_skin = active_skin;
+        self.min_active_skin = active_skin;
+        Ok(())
+    }
+
+    /// Chooses the active skin for the next build from the pace at which
+    /// the last build used up its skin: `steps` since it, with
+    /// `max_displacement` and the `strain` now as in
+    /// [`NeighbourList::must_rebuild`]. The active skin is what that pace
+    /// uses up in [`REFRESH_STEPS`] steps, at least the thinnest allowed;
+    /// past half the skin, the whole skin (at high rates every candidate is
+    /// active and nothing is refreshed between builds).
+    pub fn pace(&mut self, steps: u64, max_displacement: f64, strain: f64) {
+        let dg = (strain - self.strain_at_build).abs();
+        let used = 2.0 * max_displacement + dg * self.list_range();
+        let wanted = REFRESH_STEPS * used / steps.max(1) as f64;
+        self.active_skin = if wanted > 0.5 * self.skin {
+            self.skin
+        } else {
+            wanted.max(self.min_active_skin)
+        };
+    }
+
+    /// The skin of the candidates.
     pub fn skin(&self) -> f64 {
         self.skin
+    }
+
+    /// The skin of the active pairs.
+    pub fn active_skin(&self) -> f64 {
+        self.active_skin
     }
 
     /// Largest list range, `max_cutoff + skin`.
@@ -86,22 +163,32 @@ impl NeighbourList {
         self.max_cutoff + self.skin
     }
 
-    /// Number of builds so far.
+    /// Number of builds (cell searches) so far.
     pub fn builds(&self) -> u64 {
         self.builds
     }
 
-    /// Number of stored pairs.
+    /// Number of refreshes of the active pairs so far, builds included.
+    pub fn refreshes(&self) -> u64 {
+        self.refreshes
+    }
+
+    /// Number of candidate pairs.
     pub fn len(&self) -> usize {
         self.neighbours.len()
     }
 
-    /// True when no pair is stored.
+    /// True when no candidate pair is stored.
     pub fn is_empty(&self) -> bool {
         self.neighbours.is_empty()
     }
 
-    /// Neighbours `j > i` of particle `i`, ascending.
+    /// Number of active pairs.
+    pub fn active_len(&self) -> usize {
+        self.active_neighbours.len()
+    }
+
+    /// Candidates `j > i` of particle `i`, ascending.
     #[inline(always)]
     pub fn neighbours_of(&self, i: usize) -> &[u32] {
         &self.neighbours[self.starts[i] as usize..self.starts[i + 1] as usize]
@@ -112,17 +199,25 @@ impl NeighbourList {
         self.starts.len().saturating_sub(1)
     }
 
-    /// The list flattened: pair `k` is `(owners[k], neighbours[k])`, in list
-    /// order (`i` ascending, then `j` ascending).
+    /// The active pairs flattened: pair `k` is `(owners[k], neighbours[k])`,
+    /// in list order (`i` ascending, then `j` ascending).
     #[inline]
-    pub fn flat(&self) -> (&[u32], &[u32]) {
-        (&self.owners, &self.neighbours)
+    pub fn active(&self) -> (&[u32], &[u32]) {
+        (&self.active_owners, &self.active_neighbours)
     }
 
-    /// All pairs `(i, j)` in list order.
+    /// All candidate pairs `(i, j)` in list order.
     pub fn pairs(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
         (0..self.particles())
             .flat_map(move |i| self.neighbours_of(i).iter().map(move |&j| (i, j as usize)))
+    }
+
+    /// All active pairs `(i, j)` in list order.
+    pub fn active_pairs(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
+        self.active_owners
+            .iter()
+            .zip(&self.active_neighbours)
+            .map(|(&i, &j)| (i as usize, j as usize))
     }
 
     /// Checks the box against the list range.
@@ -146,9 +241,19 @@ impl NeighbourList {
         2.0 * max_displacement + dg * self.list_range() >= self.skin
     }
 
+    /// The same for the active pairs: `2 max|D| + |strain -
+    /// strain_at_refresh| r_list >= active_skin`, with `max_displacement`
+    /// the largest peculiar displacement since the refresh.
+    #[inline]
+    pub fn must_refresh(&self, max_displacement: f64, strain: f64) -> bool {
+        let dg = (strain - self.strain_at_refresh).abs();
+        2.0 * max_displacement + dg * self.list_range() >= self.active_skin
+    }
+
     /// Rebuilds the list. `cutoff(d_ij)` is the interaction range of a pair of
     /// contact distance `d_ij` (at most `max_cutoff`); pairs closer than
-    /// `cutoff + skin` are stored. Positions must be wrapped into the box.
+    /// `cutoff + skin` are stored, and refreshed ([`NeighbourList::refresh`]).
+    /// Positions must be wrapped into the box.
     pub fn build<B: Boundary>(
         &mut self,
         positions: &[Vec2],
@@ -219,14 +324,61 @@ impl NeighbourList {
                 self.starts.push(self.neighbours.len() as u32);
             }
         }
-        self.owners.clear();
-        for i in 0..n {
-            let count = (self.starts[i + 1] - self.starts[i]) as usize;
-            self.owners.extend(std::iter::repeat_n(i as u32, count));
-        }
         self.strain_at_build = boundary.strain();
         self.builds += 1;
+        self.refresh(positions, diameters, boundary, cutoff);
         Ok(())
+    }
+
+    /// Keeps as active the candidates closer than `cutoff + active_skin`, in
+    /// list order. The same positions, diameters and box as a build.
+    pub fn refresh<B: Boundary>(
+        &mut self,
+        positions: &[Vec2],
+        diameters: &[f64],
+        boundary: &B,
+        cutoff: impl Fn(f64) -> f64,
+    ) {
+        let skin = self.active_skin;
+        let n = self.particles();
+        let (positions, diameters) = (&positions[..n], &diameters[..n]);
+        let (owners, active) = (&mut self.active_owners, &mut self.active_neighbours);
+        // Every candidate is written and the count advances by the mask (no
+        // branch on the distance), into buffers as long as their capacity;
+        // they grow by an eighth past the largest count seen, not by
+        // doubling (memory per disk is a target).
+        owners.resize(owners.capacity(), 0);
+        active.resize(active.capacity(), 0);
+        let mut kept = 0;
+        for i in 0..n {
+            let (pi, di) = (positions[i], diameters[i]);
+            let run = &self.neighbours[self.starts[i] as usize..self.starts[i + 1] as usize];
+            if kept + run.len() > active.len() {
+                let want = kept + run.len();
+                let len = want + want / 8 + 64;
+                for v in [&mut *owners, &mut *active] {
+                    v.reserve_exact(len - v.len());
+                    v.resize(len, 0);
+                }
+            }
+            let (own, act) = (
+                &mut owners[kept..kept + run.len()],
+                &mut active[kept..kept + run.len()],
+            );
+            let mut k = 0;
+            for &j in run {
+                let r = cutoff(0.5 * (di + diameters[j as usize])) + skin;
+                let d = boundary.min_image(pi - positions[j as usize]);
+                own[k] = i as u32;
+                act[k] = j;
+                k += usize::from(d.norm_squared() < r * r);
+            }
+            kept += k;
+        }
+        self.active_owners.truncate(kept);
+        self.active_neighbours.truncate(kept);
+        self.strain_at_refresh = boundary.strain();
+        self.refreshes += 1;
     }
 
     /// The particles in cell order: cells row by row (`y`, then `x`), by
@@ -413,6 +565,66 @@ mod tests {
         assert!(nl.must_rebuild(0.0, 2.75));
         assert!(nl.must_rebuild(0.125, 3.125));
         assert_eq!(nl.builds(), 1);
+    }
+
+    /// The active skin must lie in `(0, skin]`; the error names the value
+    /// and the skin.
+    #[test]
+    fn rejects_bad_active_skin() {
+        let mut nl = NeighbourList::new(1.4, 0.3).unwrap();
+        for active_skin in [0.0, -0.1, 0.31, f64::NAN, f64::INFINITY] {
+            let err = nl.set_active_skin(active_skin).unwrap_err();
+            assert!(matches!(err, NeighbourError::BadActiveSkin { .. }));
+            let text = err.to_string();
+            assert!(
+                text.contains("active_skin") && text.contains("skin = 0.3"),
+                "{text}"
+            );
+        }
+        nl.set_active_skin(0.3).unwrap();
+        assert_eq!(nl.active_skin(), 0.3);
+    }
+
+    /// `2 max|D| + |dg| r_list >= active_skin`, with the strain measured
+    /// from the refresh (here the build's own).
+    #[test]
+    fn refresh_threshold() {
+        let b = LeesEdwards::at_strain(20.0, 20.0, 0.1, 3.0).unwrap();
+        let mut nl = NeighbourList::new(1.5, 0.5).unwrap();
+        nl.set_active_skin(0.1).unwrap();
+        nl.build(&[Vec2::new(1.0, 1.0)], &[1.0], &b, |d| d).unwrap();
+        assert!(!nl.must_refresh(0.0499, 3.0));
+        assert!(nl.must_refresh(0.05, 3.0));
+        // r_list = 2: a strain of 0.05 uses up the active skin.
+        assert!(!nl.must_refresh(0.0, 3.0499));
+        assert!(nl.must_refresh(0.0, 2.9499));
+        assert!(!nl.must_rebuild(0.05, 3.05));
+        assert_eq!((nl.builds(), nl.refreshes()), (1, 1));
+    }
+
+    /// The active skin is what the last build's pace uses up in
+    /// `REFRESH_STEPS` steps, at least the thinnest allowed, and the whole
+    /// skin past half of it.
+    #[test]
+    fn pace_follows_the_use_of_the_skin() {
+        let b = LeesEdwards::at_strain(20.0, 20.0, 0.1, 0.0).unwrap();
+        let mut nl = NeighbourList::new(1.5, 0.5).unwrap();
+        nl.build(&[Vec2::new(1.0, 1.0)], &[1.0], &b, |d| d).unwrap();
+        assert_eq!(nl.active_skin(), DEFAULT_ACTIVE_SKIN);
+        // 2 * 0.25 of the skin used up in 1000 steps: 5e-4 a step.
+        nl.pace(1000, 0.25, 0.0);
+        assert_eq!(nl.active_skin(), DEFAULT_ACTIVE_SKIN);
+        nl.pace(100, 0.25, 0.0);
+        assert!((nl.active_skin() - REFRESH_STEPS * 5e-3).abs() < 1e-12);
+        // The strain term counts too: 0.05 * r_list = 0.1 in 100 steps.
+        nl.pace(100, 0.0, 0.05);
+        assert!((nl.active_skin() - REFRESH_STEPS * 1e-3).abs() < 1e-12);
+        // Used up in 30 steps: 20 of them would need more than half the
+        // skin, so every candidate stays active.
+        nl.pace(30, 0.25, 0.0);
+        assert_eq!(nl.active_skin(), 0.5);
+        nl.pace(0, 0.0, 0.0);
+        assert_eq!(nl.active_skin(), DEFAULT_ACTIVE_SKIN);
     }
 
     /// The binning puts every particle in the cell of its position, with
