@@ -1,5 +1,6 @@
-//! Criterion benchmarks of the engine: the pair kernel, the neighbour-list
-//! build and the whole step, for N = 1e3, 1e4, 1e5 at phi = 0.82 and 0.90,
+//! Criterion benchmarks of the engine: the pair kernel (over the list's
+//! active pairs), the neighbour-list build (cell search and refresh), the
+//! refresh of the active pairs alone and the whole step, for N = 1e3, 1e4, 1e5 at phi = 0.82 and 0.90,
 //! u = 2e-4, gammadot = 1e-4, dt = 0.1. Inputs are seeded and prepared
 //! (FIRE relaxation, a short sheared warm-up) outside the timing.
 //!
@@ -61,7 +62,8 @@ fn bench(c: &mut Criterion) {
         let mut kernel = c.benchmark_group(format!("pair_kernel/phi={phi}"));
         for n in sizes() {
             let mut engine = prepared(n, phi, Scheme::VelocityVerlet);
-            let pairs = engine.neighbour_list().len() as u64;
+            // The pairs the pass evaluates: the list's active pairs.
+            let pairs = engine.neighbour_list().active_len() as u64;
             kernel.throughput(Throughput::Elements(pairs));
             kernel.bench_function(BenchmarkId::from_parameter(n), |b| {
                 b.iter(|| {
@@ -90,6 +92,30 @@ fn bench(c: &mut Criterion) {
             });
         }
         rebuild.finish();
+
+        // The refresh of the active pairs from the candidates, the list
+        // built once outside the timing.
+        let mut refresh = c.benchmark_group(format!("neighbour_refresh/phi={phi}"));
+        for n in sizes() {
+            let engine = prepared(n, phi, Scheme::ImplicitDamping);
+            let s = engine.state();
+            let pot = *engine.potential();
+            let mut list = NeighbourList::new(pot.range(1.4), 0.3).unwrap();
+            list.build(&s.particles.pos, &s.particles.diameter, &s.boundary, |d| {
+                pot.range(d)
+            })
+            .unwrap();
+            refresh.throughput(Throughput::Elements(n as u64));
+            refresh.bench_function(BenchmarkId::from_parameter(n), |b| {
+                b.iter(|| {
+                    list.refresh(&s.particles.pos, &s.particles.diameter, &s.boundary, |d| {
+                        pot.range(d)
+                    });
+                    black_box(list.active_len());
+                })
+            });
+        }
+        refresh.finish();
 
         // One thread, and all cores: batches of STEPS_PER_ITER steps (the
         // team of threads lives for one batch, as in a run between samples).
