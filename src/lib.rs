@@ -34,7 +34,7 @@ pub use simulation::{DEFAULT_DT, Dynamics, Simulation, SimulationBuilder};
 pub use rheodisk_boundary::{self as boundary, Boundary, LeesEdwards, Periodic, Vec2};
 pub use rheodisk_integrate::{
     self as integrate, FullRangeDamping, NoDamping, OverlapDamping, PairDamping, PairSums,
-    Particles, Scheme, State, fire::FireParams,
+    Particles, Scheme, State, StepInfo, fire::FireParams,
 };
 pub use rheodisk_neighbour::{self as neighbour, NeighbourList};
 pub use rheodisk_observe::{self as observe, Estimate, Observer, Sample, Snapshot, Thermo};

@@ -7,8 +7,8 @@
 use rheodisk::{FireParams, Packing, PairSums, Scheme, Simulation};
 
 /// N = 5000 (12 stripes of about 420 disks), phi = 0.82, u = 2e-4,
-/// gammadot = 1e-2: 2100 steps of dt = 0.1 (strain 2.1), every 100th
-/// observed; the disks are re-sorted at step 2000.
+/// gammadot = 1e-2: 2100 steps of the default dt = 0.2 (strain 4.2), every
+/// 100th observed; the disks are re-sorted at step 2000.
 fn final_state(threads: usize, scheme: Scheme) -> (serde_json::Value, PairSums) {
     let mut sim = Simulation::builder()
         .packing(Packing::bidisperse(5000, 1.4).phi(0.82).seed(11))
