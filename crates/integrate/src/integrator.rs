@@ -676,22 +676,34 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
 
     /// Re-sorts the disks into the neighbour list's cell order (for memory
     /// locality) and rebuilds the list. Permutes every per-disk array of the
-    /// state together; [`Particles::id`] keeps each disk's identity.
+    /// state together; [`Particles::id`] keeps each disk's identity. The
+    /// solve's direction `p` and `inv_mass` (both recomputed before they are
+    /// read again) serve as the buffers of the permutation, so it costs no
+    /// memory and O(N) (following the permutation's cycles in place cost
+    /// 10.7 ms at N = 1e4 after 2000 steps, against 2 ms for the build).
     fn sort(&mut self) -> Result<(), IntegrateError> {
         let p = &mut self.state.particles;
         let Some(order) = self.nlist.cell_order(&p.pos, &self.state.boundary) else {
             return Ok(());
         };
-        let force = &mut self.state.force;
-        permute(order, |a, b| {
-            p.pos.swap(a, b);
-            p.vel.swap(a, b);
-            p.diameter.swap(a, b);
-            p.mass.swap(a, b);
-            p.id.swap(a, b);
-            p.correction.swap(a, b);
-            force.swap(a, b);
-        });
+        let (vectors, scalars) = (&mut self.scratch.p, &mut self.scratch.inv_mass);
+        for v in [
+            &mut p.pos,
+            &mut p.vel,
+            &mut p.correction,
+            &mut self.state.force,
+        ] {
+            gather(order, v, vectors);
+        }
+        gather(order, &mut p.diameter, scalars);
+        gather(order, &mut p.mass, scalars);
+        // Through f64 (exact for any u32).
+        for (x, &k) in scalars.iter_mut().zip(order) {
+            *x = f64::from(p.id[k as usize]);
+        }
+        for (id, &x) in p.id.iter_mut().zip(scalars.iter()) {
+            *id = x as u32;
+        }
         self.scratch.resize(&p.mass);
         self.rebuild()
     }
@@ -862,18 +874,13 @@ fn colour_phases<T: Send>(
     }
 }
 
-/// Applies the permutation `order` in place, through `swap(a, b)` calls:
-/// afterwards position `k` holds what was at `order[k]`. For each position
-/// the chain of earlier swaps is followed to where its element went; a
-/// nearly sorted order (a re-sort of sorted disks) costs O(n).
-fn permute(order: &[u32], mut swap: impl FnMut(usize, usize)) {
-    for i in 0..order.len() {
-        let mut j = order[i] as usize;
-        while j < i {
-            j = order[j] as usize;
-        }
-        if j != i {
-            swap(i, j);
-        }
+/// Permutes `data` by `order` (afterwards position `k` holds what was at
+/// `order[k]`), through `buffer` (as long as `data`; left holding the old
+/// order). Copied back rather than swapped, so that every array keeps its
+/// own allocation.
+fn gather<T: Copy>(order: &[u32], data: &mut [T], buffer: &mut [T]) {
+    for (b, &k) in buffer.iter_mut().zip(order) {
+        *b = data[k as usize];
     }
+    data.swap_with_slice(buffer);
 }
