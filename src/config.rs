@@ -138,7 +138,7 @@ impl Default for IntegratorSpec {
         Self {
             dt: crate::simulation::DEFAULT_DT,
             scheme: Scheme::default(),
-            skin: 0.3,
+            skin: rheodisk_neighbour::DEFAULT_SKIN,
             active_skin: rheodisk_neighbour::DEFAULT_ACTIVE_SKIN,
             solve_tolerance: rheodisk_integrate::DEFAULT_SOLVE_TOLERANCE,
             threads: 1,

@@ -115,7 +115,8 @@ pub const DEFAULT_DT: f64 = 0.2;
 
 impl Simulation {
     /// A builder with the reference study's defaults: `u = 2e-4`, `b = 2`,
-    /// [`DEFAULT_DT`], implicit damping, skin 0.3.
+    /// [`DEFAULT_DT`], implicit damping, skin
+    /// [`rheodisk_neighbour::DEFAULT_SKIN`].
     pub fn builder() -> SimulationBuilder<HarmonicAttractive, OverlapDamping> {
         SimulationBuilder {
             packing: None,
@@ -125,7 +126,7 @@ impl Simulation {
             shear_rate: None,
             dt: DEFAULT_DT,
             scheme: Scheme::default(),
-            skin: 0.3,
+            skin: rheodisk_neighbour::DEFAULT_SKIN,
             active_skin: rheodisk_neighbour::DEFAULT_ACTIVE_SKIN,
             solve_tolerance: rheodisk_integrate::DEFAULT_SOLVE_TOLERANCE,
             threads: 1,

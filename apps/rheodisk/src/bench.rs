@@ -31,8 +31,8 @@ pub struct BenchArgs {
     /// Threads of the step (0: all cores).
     #[arg(long, default_value_t = 1)]
     threads: usize,
-    /// Neighbour-list skin.
-    #[arg(long, default_value_t = 0.3)]
+    /// Neighbour-list skin (of the candidates).
+    #[arg(long, default_value_t = rheodisk::neighbour::DEFAULT_SKIN)]
     skin: f64,
     /// Thinnest skin of the active pairs (capped at the skin).
     #[arg(long, default_value_t = rheodisk::neighbour::DEFAULT_ACTIVE_SKIN)]

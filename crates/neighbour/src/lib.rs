@@ -61,6 +61,18 @@ pub enum NeighbourError {
     },
 }
 
+/// The skin of the candidates by default (units of the small diameter).
+/// The pair passes evaluate only the active pairs, so a thicker candidate
+/// skin costs little at low rates (26.8 / 26.9 ns a step at 0.3 / 0.5,
+/// gammadot = 1e-4) and saves list builds at high rates (65.8 -> 61.1 ns at
+/// gammadot = 1e-2, dt = 0.2; docs/performance.md).
+pub const DEFAULT_SKIN: f64 = 0.5;
+
+/// The cells of [`NeighbourList::cell_order`] are at least the largest
+/// cutoff plus this wide (the list range of the skin 0.3 that was the
+/// default before the active pairs, so runs made then keep their order).
+const SORT_MARGIN: f64 = 0.3;
+
 /// The thinnest active skin by default, unless the skin is thinner (then
 /// the skin): at phi = 0.82, u = 2e-4 it keeps 2.0 pairs a disk of the 2.6
 /// candidates of a skin of 0.3 (see docs/performance.md).
@@ -383,11 +395,12 @@ impl NeighbourList {
 
     /// The particles in cell order: cells row by row (`y`, then `x`), by
     /// index within a cell. Reordering the particles so makes a pair loop
-    /// walk memory almost in order. Uses the list's cell grid; `None` when
-    /// the box has fewer than three cells along an axis (then the build
-    /// searches all pairs and the order does not matter).
+    /// walk memory almost in order. The cells are at least
+    /// `max_cutoff + SORT_MARGIN` wide whatever the skin, so that the order,
+    /// and with it the rounding of every sum, does not depend on the skin.
+    /// `None` when the box has fewer than three such cells along an axis.
     pub fn cell_order<B: Boundary>(&mut self, positions: &[Vec2], boundary: &B) -> Option<&[u32]> {
-        let grid = Grid::new(boundary, self.list_range())?;
+        let grid = Grid::new(boundary, self.max_cutoff + SORT_MARGIN)?;
         self.bin(positions, &grid);
         Some(&self.cell_members)
     }
