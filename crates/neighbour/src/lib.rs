@@ -150,8 +150,7 @@ impl NeighbourList {
     /// past half the skin, the whole skin (at high rates every candidate is
     /// active and nothing is refreshed between builds).
     pub fn pace(&mut self, steps: u64, max_displacement: f64, strain: f64) {
-        let dg = (strain - self.strain_at_build).abs();
-        let used = 2.0 * max_displacement + dg * self.list_range();
+        let used = self.skin_used(max_displacement, strain - self.strain_at_build);
         let wanted = REFRESH_STEPS * used / steps.max(1) as f64;
         self.active_skin = if wanted > 0.5 * self.skin {
             self.skin
@@ -249,8 +248,7 @@ impl NeighbourList {
     /// `max_displacement` is the largest peculiar displacement since the build.
     #[inline]
     pub fn must_rebuild(&self, max_displacement: f64, strain: f64) -> bool {
-        let dg = (strain - self.strain_at_build).abs();
-        2.0 * max_displacement + dg * self.list_range() >= self.skin
+        self.skin_used(max_displacement, strain - self.strain_at_build) >= self.skin
     }
 
     /// The same for the active pairs: `2 max|D| + |strain -
@@ -258,8 +256,15 @@ impl NeighbourList {
     /// the largest peculiar displacement since the refresh.
     #[inline]
     pub fn must_refresh(&self, max_displacement: f64, strain: f64) -> bool {
-        let dg = (strain - self.strain_at_refresh).abs();
-        2.0 * max_displacement + dg * self.list_range() >= self.active_skin
+        self.skin_used(max_displacement, strain - self.strain_at_refresh) >= self.active_skin
+    }
+
+    /// How much a pair's separation may have shrunk, `2 max|D| + |dg| r_list`,
+    /// after peculiar displacements up to `max_displacement` and a strain
+    /// `dg`.
+    #[inline]
+    fn skin_used(&self, max_displacement: f64, dg: f64) -> f64 {
+        2.0 * max_displacement + dg.abs() * self.list_range()
     }
 
     /// Rebuilds the list. `cutoff(d_ij)` is the interaction range of a pair of
