@@ -1,16 +1,18 @@
 //! Criterion benchmarks of the engine: the pair kernel (over the list's
 //! active pairs), the neighbour-list build (cell search and refresh), the
-//! refresh of the active pairs alone and the whole step, for N = 1e3, 1e4, 1e5 at phi = 0.82 and 0.90,
-//! u = 2e-4, gammadot = 1e-4, dt = 0.1. Inputs are seeded and prepared
-//! (FIRE relaxation, a short sheared warm-up) outside the timing.
+//! refresh of the active pairs alone and the whole step, for N = 1e3, 1e4,
+//! 1e5 at phi = 0.82 and 0.90, u = 2e-4, gammadot = 1e-4, dt = 0.1, the
+//! default skins. Inputs are seeded and prepared (FIRE relaxation, a short
+//! sheared warm-up) outside the timing.
 //!
 //! `cargo bench --bench engine`; `RHEODISK_BENCH_MAX_N=10000` skips N = 1e5.
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use rheodisk::integrate::{Integrator, State, fire};
+use rheodisk::neighbour::DEFAULT_SKIN;
 use rheodisk::{
-    Boundary, FireParams, HarmonicAttractive, LeesEdwards, NeighbourList, OverlapDamping, Packing,
-    PairPotential, Scheme,
+    Boundary, FireParams, HarmonicAttractive, LeesEdwards, OverlapDamping, Packing, PairPotential,
+    Scheme,
 };
 use std::hint::black_box;
 
@@ -35,8 +37,15 @@ fn prepared(n: usize, phi: f64, scheme: Scheme) -> Engine {
         step: 0,
         time: 0.0,
     };
-    let mut engine =
-        Integrator::new(pot, OverlapDamping { b: 2.0 }, scheme, 0.1, 0.3, state).unwrap();
+    let mut engine = Integrator::new(
+        pot,
+        OverlapDamping { b: 2.0 },
+        scheme,
+        0.1,
+        DEFAULT_SKIN,
+        state,
+    )
+    .unwrap();
     for _ in 0..200 {
         engine.step(false).unwrap();
     }
@@ -79,7 +88,7 @@ fn bench(c: &mut Criterion) {
             let engine = prepared(n, phi, Scheme::ImplicitDamping);
             let s = engine.state();
             let pot = *engine.potential();
-            let mut list = NeighbourList::new(pot.range(1.4), 0.3).unwrap();
+            let mut list = engine.neighbour_list().clone();
             rebuild.throughput(Throughput::Elements(n as u64));
             rebuild.bench_function(BenchmarkId::from_parameter(n), |b| {
                 b.iter(|| {
@@ -93,18 +102,14 @@ fn bench(c: &mut Criterion) {
         }
         rebuild.finish();
 
-        // The refresh of the active pairs from the candidates, the list
-        // built once outside the timing.
+        // The refresh of the active pairs from the candidates of the
+        // engine's list.
         let mut refresh = c.benchmark_group(format!("neighbour_refresh/phi={phi}"));
         for n in sizes() {
             let engine = prepared(n, phi, Scheme::ImplicitDamping);
             let s = engine.state();
             let pot = *engine.potential();
-            let mut list = NeighbourList::new(pot.range(1.4), 0.3).unwrap();
-            list.build(&s.particles.pos, &s.particles.diameter, &s.boundary, |d| {
-                pot.range(d)
-            })
-            .unwrap();
+            let mut list = engine.neighbour_list().clone();
             refresh.throughput(Throughput::Elements(n as u64));
             refresh.bench_function(BenchmarkId::from_parameter(n), |b| {
                 b.iter(|| {
