@@ -35,6 +35,9 @@ pub(crate) struct Block {
     dvx: [f64; BLOCK],
     dvy: [f64; BLOCK],
     dsum: [f64; BLOCK],
+    // intermediates: the distance and 1 / (r d_ij)
+    r: [f64; BLOCK],
+    inv_rd: [f64; BLOCK],
     // outputs
     fx: [f64; BLOCK],
     fy: [f64; BLOCK],
@@ -60,6 +63,8 @@ impl Block {
             dvx: [0.0; BLOCK],
             dvy: [0.0; BLOCK],
             dsum: [0.0; BLOCK],
+            r: [0.0; BLOCK],
+            inv_rd: [0.0; BLOCK],
             fx: [0.0; BLOCK],
             fy: [0.0; BLOCK],
             gx: [0.0; BLOCK],
@@ -473,16 +478,27 @@ fn compute<P, D, B, const OBSERVE: bool, const COLLECT: bool>(
     // lengths and inverses stay in registers and the loop vectorises.
     let (potential, damping, boundary) = (*potential, *damping, *boundary);
     let m = m.min(BLOCK);
+    // Two loops: the first is the long chain of latencies (image, square
+    // root, division), the second the rest; in one loop the chain alone
+    // filled the out-of-order window.
     for k in 0..m {
         let dr = boundary.min_image(Vec2::new(blk.dx[k], blk.dy[k]));
+        let r = (dr.x * dr.x + dr.y * dr.y).sqrt();
+        let d_ij = 0.5 * blk.dsum[k];
+        // One division gives both inverses (a division costs as much as
+        // the rest of the pair's arithmetic).
+        blk.inv_rd[k] = 1.0 / (r * d_ij);
+        blk.dx[k] = dr.x;
+        blk.dy[k] = dr.y;
+        blk.r[k] = r;
+    }
+    for k in 0..m {
+        let dr = Vec2::new(blk.dx[k], blk.dy[k]);
         let r2 = dr.x * dr.x + dr.y * dr.y;
         let d_ij = 0.5 * blk.dsum[k];
         let range = potential.range(d_ij);
         let inside = r2 < range * range;
-        let r = r2.sqrt();
-        // One division gives both inverses (a division costs as much as
-        // the rest of the pair's arithmetic).
-        let inv_rd = 1.0 / (r * d_ij);
+        let (r, inv_rd) = (blk.r[k], blk.inv_rd[k]);
         let n = dr * (d_ij * inv_rd);
         let e = potential.eval_with_inverse(r, d_ij, r * inv_rd);
         let b = if inside {
@@ -503,8 +519,6 @@ fn compute<P, D, B, const OBSERVE: bool, const COLLECT: bool>(
             blk.b[k] = b;
         }
         if OBSERVE {
-            blk.dx[k] = dr.x;
-            blk.dy[k] = dr.y;
             blk.energy[k] = if inside { e.energy } else { 0.0 };
             blk.fcx[k] = fc * n.x;
             blk.fcy[k] = fc * n.y;
