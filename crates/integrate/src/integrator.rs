@@ -640,7 +640,13 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
             let [rz_new, mx, my] = arrays.phase(team, stripes, per_stripe, &|st| {
                 arch.dispatch(
                     #[inline(always)]
-                    || kernel::solve_update(st, alpha),
+                    || {
+                        if iterations == 0 {
+                            kernel::solve_update::<true>(st, alpha)
+                        } else {
+                            kernel::solve_update::<false>(st, alpha)
+                        }
+                    },
                 )
             });
             sum_r = Vec2::new(mx, my);
@@ -663,7 +669,13 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         let [finite] = arrays.phase(team, stripes, per_stripe, &|st| {
             [arch.dispatch(
                 #[inline(always)]
-                || kernel::solve_finish(st, shift, h),
+                || {
+                    if iterations > 0 {
+                        kernel::solve_finish::<true>(st, shift, h)
+                    } else {
+                        kernel::solve_finish::<false>(st, shift, h)
+                    }
+                },
             )]
         });
         Solved {

@@ -555,8 +555,11 @@ pub(crate) struct SolveStripe<'a> {
     pub q: &'a mut [Vec2],
 }
 
-/// Start: `delta = e`, `r0 = h (F(g) - F_old) - M e`, `p0 = r0 / m`,
-/// `q = 0`. Returns `[r.z, p.M p, sum r_x, sum r_y]`.
+/// Start: `r0 = h (F(g) - F_old) - M e`, `p0 = r0 / m`. `delta` starts
+/// at `e` itself: the first [`solve_update`] (and a [`solve_finish`] after
+/// none) reads it from `correction`, so it is never copied. `q` is zero on
+/// entry: every [`solve_update`] clears it after use. Returns
+/// `[r.z, p.M p, sum r_x, sum r_y]`.
 #[inline(always)]
 pub(crate) fn solve_start(s: SolveStripe<'_>, h: f64) -> [f64; 4] {
     let n = s.r.len();
@@ -567,7 +570,8 @@ pub(crate) fn solve_start(s: SolveStripe<'_>, h: f64) -> [f64; 4] {
         &s.mass[..n],
         &s.inv_mass[..n],
     );
-    let (p, delta, q) = (&mut s.p[..n], &mut s.delta[..n], &mut s.q[..n]);
+    let p = &mut s.p[..n];
+    debug_assert!(s.q.iter().all(|q| *q == Vec2::zeros()));
     let (mut rz, mut pmp) = (Lanes::default(), Lanes::default());
     let (mut mx, mut my) = (Lanes::default(), Lanes::default());
     for_lanes(
@@ -578,8 +582,6 @@ pub(crate) fn solve_start(s: SolveStripe<'_>, h: f64) -> [f64; 4] {
             r[i] = ri;
             let zi = ri * inv_mass[i];
             p[i] = zi;
-            delta[i] = prev[i];
-            q[i] = Vec2::zeros();
             rz.0[l] += ri.dot(&zi);
             pmp.0[l] += mass[i] * zi.norm_squared();
             mx.0[l] += ri.x;
@@ -604,14 +606,15 @@ pub(crate) fn apply_damping(records: &[Record], p: &[Vec2], q: &mut Window<'_, V
     pbp
 }
 
-/// `delta += alpha p`, `r -= alpha (M p + q)`, `q = 0`; returns the new
-/// `[r.z, sum r_x, sum r_y]`.
+/// `delta += alpha p` (from `delta = correction` when `FIRST`),
+/// `r -= alpha (M p + q)`, `q = 0`; returns the new `[r.z, sum r_x, sum r_y]`.
 #[inline(always)]
-pub(crate) fn solve_update(s: SolveStripe<'_>, alpha: f64) -> [f64; 3] {
+pub(crate) fn solve_update<const FIRST: bool>(s: SolveStripe<'_>, alpha: f64) -> [f64; 3] {
     let n = s.r.len();
-    let (r, delta, p, q, mass, inv_mass) = (
+    let (r, delta, prev, p, q, mass, inv_mass) = (
         &mut s.r[..n],
         &mut s.delta[..n],
+        &s.correction[..n],
         &s.p[..n],
         &mut s.q[..n],
         &s.mass[..n],
@@ -622,7 +625,8 @@ pub(crate) fn solve_update(s: SolveStripe<'_>, alpha: f64) -> [f64; 3] {
         n,
         #[inline(always)]
         |i, l| {
-            delta[i] += p[i] * alpha;
+            let d = if FIRST { prev[i] } else { delta[i] };
+            delta[i] = d + p[i] * alpha;
             let ri = r[i] - (p[i] * mass[i] + q[i]) * alpha;
             r[i] = ri;
             q[i] = Vec2::zeros();
@@ -657,9 +661,11 @@ pub(crate) fn solve_direction(s: SolveStripe<'_>, beta: f64) -> f64 {
 /// solution carries the momentum of the right-hand side; CG meets that
 /// only to its tolerance, and the error would add up step after step. A
 /// uniform `shift = sum(r) / sum(m)` restores it (and leaves the damping
-/// force unchanged). Returns `sum |c| + |F|`: finite unless something is.
+/// force unchanged). `UPDATED` is false when the start had converged
+/// already: `delta` is then still `correction`. Returns `sum |c| + |F|`:
+/// finite unless something is.
 #[inline(always)]
-pub(crate) fn solve_finish(s: SolveStripe<'_>, shift: Vec2, h: f64) -> f64 {
+pub(crate) fn solve_finish<const UPDATED: bool>(s: SolveStripe<'_>, shift: Vec2, h: f64) -> f64 {
     let n = s.r.len();
     let (vel, force, prev, r, delta, mass) = (
         &mut s.vel[..n],
@@ -675,10 +681,11 @@ pub(crate) fn solve_finish(s: SolveStripe<'_>, shift: Vec2, h: f64) -> f64 {
         n,
         #[inline(always)]
         |i, l| {
-            let c = vel[i] + delta[i] - prev[i] + shift;
-            prev[i] = delta[i] + shift;
+            let d = if UPDATED { delta[i] } else { prev[i] };
+            let c = vel[i] + d - prev[i] + shift;
+            prev[i] = d + shift;
             vel[i] = c;
-            let f = force[i] + (r[i] + delta[i] * mass[i]) * inv_h;
+            let f = force[i] + (r[i] + d * mass[i]) * inv_h;
             force[i] = f;
             finite.0[l] += c.x.abs() + c.y.abs() + f.x.abs() + f.y.abs();
         },
