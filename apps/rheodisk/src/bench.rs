@@ -25,6 +25,11 @@ pub struct BenchArgs {
     /// Timed steps.
     #[arg(long, default_value_t = 2000)]
     steps: u64,
+    /// Timed segments of `steps` steps, one after the other: the line gives
+    /// the fastest, the one the rest of the machine disturbed least, and the
+    /// median.
+    #[arg(long, default_value_t = 1)]
+    repeat: u64,
     /// Untimed shearing steps before the timing.
     #[arg(long, default_value_t = 1000)]
     warmup: u64,
@@ -65,6 +70,13 @@ fn measure(a: &BenchArgs, threads: usize) -> Result<()> {
         "verlet" => Scheme::VelocityVerlet,
         other => anyhow::bail!("--scheme {other}: allowed are implicit, verlet"),
     };
+    if a.repeat == 0 || a.steps == 0 {
+        anyhow::bail!(
+            "--steps {} --repeat {}: both must be whole numbers >= 1",
+            a.steps,
+            a.repeat
+        );
+    }
     let mut sim = Simulation::builder()
         .packing(Packing::bidisperse(a.n, 1.4).phi(a.phi).seed(a.seed))
         .potential(HarmonicAttractive::new(a.u)?)
@@ -85,15 +97,32 @@ fn measure(a: &BenchArgs, threads: usize) -> Result<()> {
         .build()?;
     sim.advance(a.warmup, &mut |_| {})?;
     let before = sim.dynamics().info();
-    let clock = Instant::now();
-    sim.advance(a.steps, &mut |_| {})?;
-    let secs = clock.elapsed().as_secs_f64();
+    let mut times = Vec::with_capacity(a.repeat as usize);
+    for _ in 0..a.repeat {
+        let clock = Instant::now();
+        sim.advance(a.steps, &mut |_| {})?;
+        times.push(clock.elapsed().as_secs_f64());
+    }
     let after = sim.dynamics().info();
+    times.sort_by(f64::total_cmp);
+    let secs = times[0];
+    let median = times[times.len() / 2];
     let ns = secs * 1e9 / (a.n as f64 * a.steps as f64);
-    let rebuilds = (after.rebuilds - before.rebuilds) as f64 * 1000.0 / a.steps as f64;
-    let iters = (after.solver_iterations - before.solver_iterations) as f64 / a.steps as f64;
+    let median_ns = median * 1e9 / (a.n as f64 * a.steps as f64);
+    // Counts are per step over every timed segment.
+    let timed = (a.steps * a.repeat) as f64;
+    let rebuilds = (after.rebuilds - before.rebuilds) as f64 * 1000.0 / timed;
+    let iters = (after.solver_iterations - before.solver_iterations) as f64 / timed;
+    let spread = if a.repeat > 1 {
+        format!(
+            ", fastest of {} segments (median {:.1} ns/atom-step)",
+            a.repeat, median_ns
+        )
+    } else {
+        String::new()
+    };
     println!(
-        "rheodisk bench: N={} phi={} u={} gammadot={} dt={} scheme={} skin={} active_skin={} solve_tolerance={} threads={} steps={}: {:.1} ns/atom-step ({:.3e} ns/atom per unit strain), {:.0} steps/s, {:.2} rebuilds/1000 steps, {:.2} refreshes/1000 steps, {:.2} active pairs/particle, {:.2} solver iterations/step, {} of {} refreshes split among threads, peak RSS {} ({:.0} B/particle), {}",
+        "rheodisk bench: N={} phi={} u={} gammadot={} dt={} scheme={} skin={} active_skin={} solve_tolerance={} threads={} steps={}: {:.1} ns/atom-step ({:.3e} ns/atom per unit strain){}, {:.0} steps/s, {:.2} rebuilds/1000 steps, {:.2} refreshes/1000 steps, {:.2} active pairs/particle, {:.2} solver iterations/step, {} of {} refreshes split among threads, peak RSS {} ({:.0} B/particle), {}",
         a.n,
         a.phi,
         a.u,
@@ -109,9 +138,10 @@ fn measure(a: &BenchArgs, threads: usize) -> Result<()> {
         // A step advances the strain by gammadot dt: the cost that compares
         // timesteps.
         ns / (a.gammadot * a.dt),
+        spread,
         a.steps as f64 / secs,
         rebuilds,
-        (after.refreshes - before.refreshes) as f64 * 1000.0 / a.steps as f64,
+        (after.refreshes - before.refreshes) as f64 * 1000.0 / timed,
         sim.dynamics().active_pairs() as f64 / a.n as f64,
         iters,
         (after.refreshes - before.refreshes) - (after.serial_refreshes - before.serial_refreshes),

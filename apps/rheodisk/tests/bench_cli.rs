@@ -72,3 +72,38 @@ fn bench_names_a_bad_scheme_and_the_allowed_ones() {
         "{err}"
     );
 }
+
+#[test]
+fn bench_repeat_reports_the_fastest_segment_and_the_median() {
+    let out = Command::new(BIN)
+        .args(["bench", "--n", "300", "--steps", "20", "--warmup", "5"])
+        .args(["--repeat", "3"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    let line = text.trim_end();
+    assert_eq!(line.lines().count(), 1, "one line to paste: {text}");
+    let fastest = field(line, " ns/atom-step (");
+    let median = field(line, " ns/atom-step)");
+    assert!(line.contains("fastest of 3 segments"), "{line}");
+    assert!(fastest > 0.0 && median >= fastest, "{line}");
+    // steps/s is the fastest segment's rate.
+    let from_rate = 1e9 / (field(line, " steps/s") * 300.0);
+    assert!((from_rate / fastest - 1.0).abs() < 0.02, "{line}");
+}
+
+#[test]
+fn bench_names_a_zero_repeat() {
+    let out = Command::new(BIN)
+        .args(["bench", "--n", "300", "--steps", "1", "--repeat", "0"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--repeat 0") && err.contains(">= 1"), "{err}");
+}
