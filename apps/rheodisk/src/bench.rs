@@ -107,8 +107,8 @@ fn measure(a: &BenchArgs, threads: usize) -> Result<()> {
     times.sort_by(f64::total_cmp);
     let secs = times[0];
     let median = times[times.len() / 2];
-    let ns = secs * 1e9 / (a.n as f64 * a.steps as f64);
-    let median_ns = median * 1e9 / (a.n as f64 * a.steps as f64);
+    let per_atom_step = |secs: f64| secs * 1e9 / (a.n as f64 * a.steps as f64);
+    let (ns, median_ns) = (per_atom_step(secs), per_atom_step(median));
     // Counts are per step over every timed segment.
     let timed = (a.steps * a.repeat) as f64;
     let rebuilds = (after.rebuilds - before.rebuilds) as f64 * 1000.0 / timed;

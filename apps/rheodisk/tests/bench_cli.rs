@@ -21,13 +21,10 @@ fn field(line: &str, unit: &str) -> f64 {
         .unwrap_or_else(|e| panic!("'{unit}' in {line}: {e}"))
 }
 
-#[test]
-fn bench_prints_one_consistent_line() {
-    let out = Command::new(BIN)
-        .args(["bench", "--n", "300", "--steps", "40", "--warmup", "10"])
-        .args(["--gammadot", "1e-3", "--dt", "0.2"])
-        .output()
-        .unwrap();
+/// The one line `rheodisk bench ARGS` prints; fails unless it succeeds and
+/// prints exactly one line.
+fn bench_line(args: &[&str]) -> String {
+    let out = Command::new(BIN).arg("bench").args(args).output().unwrap();
     assert!(
         out.status.success(),
         "{}",
@@ -36,7 +33,23 @@ fn bench_prints_one_consistent_line() {
     let text = String::from_utf8(out.stdout).unwrap();
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines.len(), 1, "one line to paste: {text}");
-    let line = lines[0];
+    lines[0].to_string()
+}
+
+#[test]
+fn bench_prints_one_consistent_line() {
+    let line = &bench_line(&[
+        "--n",
+        "300",
+        "--steps",
+        "40",
+        "--warmup",
+        "10",
+        "--gammadot",
+        "1e-3",
+        "--dt",
+        "0.2",
+    ]);
     assert!(line.starts_with("rheodisk bench: N=300 phi=0.82"), "{line}");
     let ns = field(line, " ns/atom-step");
     let per_strain = field(line, " ns/atom per unit strain");
@@ -75,19 +88,9 @@ fn bench_names_a_bad_scheme_and_the_allowed_ones() {
 
 #[test]
 fn bench_repeat_reports_the_fastest_segment_and_the_median() {
-    let out = Command::new(BIN)
-        .args(["bench", "--n", "300", "--steps", "20", "--warmup", "5"])
-        .args(["--repeat", "3"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8(out.stdout).unwrap();
-    let line = text.trim_end();
-    assert_eq!(line.lines().count(), 1, "one line to paste: {text}");
+    let line = &bench_line(&[
+        "--n", "300", "--steps", "20", "--warmup", "5", "--repeat", "3",
+    ]);
     let fastest = field(line, " ns/atom-step (");
     let median = field(line, " ns/atom-step)");
     assert!(line.contains("fastest of 3 segments"), "{line}");
