@@ -494,6 +494,8 @@ fn compute<P, D, B, const OBSERVE: bool, const COLLECT: bool>(
     }
     for k in 0..m {
         let dr = Vec2::new(blk.dx[k], blk.dy[k]);
+        // r2 and d_ij again, the same bits: three operations cost less than
+        // two more arrays through the block.
         let r2 = dr.x * dr.x + dr.y * dr.y;
         let d_ij = 0.5 * blk.dsum[k];
         let range = potential.range(d_ij);
