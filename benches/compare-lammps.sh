@@ -4,7 +4,7 @@
 #
 #   benches/compare-lammps.sh [--n N] [--phi PHI] [--u U] [--gammadot G]
 #                             [--dt DT] [--lammps-dt DT] [--steps S] [--threads T]
-#                             [--scheme implicit|verlet]
+#                             [--scheme implicit|split|verlet]
 #
 # LAMMPS (serial `lmp`, Debian's package `lammps`) runs the input in
 # ../shared/bench/lammps (override with LAMMPS_BENCH_INPUTS) through its

@@ -129,7 +129,11 @@ fn bench(c: &mut Criterion) {
         if all > 1 {
             team_sizes.push(all);
         }
-        for scheme in [Scheme::ImplicitDamping, Scheme::VelocityVerlet] {
+        for scheme in [
+            Scheme::ImplicitDamping,
+            Scheme::PairwiseSplit,
+            Scheme::VelocityVerlet,
+        ] {
             for &threads in &team_sizes {
                 let mut step =
                     c.benchmark_group(format!("step/{scheme:?}/phi={phi}/threads={threads}"));

@@ -274,7 +274,8 @@ impl RunConfig {
 
     /// Largest stable timestep of the explicit damping of
     /// [`Scheme::VelocityVerlet`], `m / (4 b)`; `None` for the implicit
-    /// scheme (A-stable in the damping) or without damping.
+    /// scheme (A-stable in the damping), the pairwise split (whose pair
+    /// relaxation is L-stable) or without damping.
     ///
     /// Damping from half-step velocities is stable while `dt beta < 2`, with
     /// `beta` the largest eigenvalue of `M^-1 B`, `B` the damping matrix of the
@@ -351,7 +352,7 @@ impl RunConfig {
                 "integrator.dt",
                 dt,
                 format!(
-                    "0 < dt <= {limit:.4} with scheme VelocityVerlet: m / (4 b), the stability limit of damping from half-step velocities (ImplicitDamping has none)"
+                    "0 < dt <= {limit:.4} with scheme VelocityVerlet: m / (4 b), the stability limit of damping from half-step velocities (ImplicitDamping and PairwiseSplit have none)"
                 ),
             ));
         }

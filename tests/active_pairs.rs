@@ -74,3 +74,8 @@ fn implicit_damping_gives_the_same_bits_for_any_skins() {
 fn velocity_verlet_gives_the_same_bits_for_any_skins() {
     same_bits_for_any_skins(Scheme::VelocityVerlet);
 }
+
+#[test]
+fn pairwise_split_gives_the_same_bits_for_any_skins() {
+    same_bits_for_any_skins(Scheme::PairwiseSplit);
+}

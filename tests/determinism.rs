@@ -162,8 +162,17 @@ fn velocity_verlet_one_seed_and_resume_give_the_same_bits() {
 }
 
 #[test]
+fn pairwise_split_one_seed_and_resume_give_the_same_bits() {
+    one_seed_and_resume_give_the_same_bits(Scheme::PairwiseSplit);
+}
+
+#[test]
 fn different_seeds_give_different_series() {
-    for scheme in [Scheme::ImplicitDamping, Scheme::VelocityVerlet] {
+    for scheme in [
+        Scheme::ImplicitDamping,
+        Scheme::VelocityVerlet,
+        Scheme::PairwiseSplit,
+    ] {
         let series = |seed: u64| {
             let cfg = RunConfig {
                 run: RunSpec {

@@ -43,6 +43,10 @@
 //! 1e-3      ImplicitDamping  0.1    1.0013 (0.0026)  1.0020 +- 0.0000 -0.20 %
 //! 1e-2      ImplicitDamping  0.2    1.0081 (0.0023)  1.0075 +- 0.0001 -0.75 %
 //! 1e-3      ImplicitDamping  0.2    1.0062 (0.0031)  1.0079 +- 0.0001 -0.79 %
+//! 1e-2      PairwiseSplit    0.1    1.0049 (0.0019)  1.0019 +- 0.0001 -0.19 %
+//! 1e-2      PairwiseSplit    0.2    1.0111 (0.0023)  1.0079 +- 0.0002 -0.79 %
+//! 1e-3      PairwiseSplit    0.1    1.0002 (0.0022)  1.0020 +- 0.0000 -0.20 %
+//! 1e-3      PairwiseSplit    0.2    1.0075 (0.0022)  1.0080 +- 0.0001 -0.80 %
 //! 1e-2      VelocityVerlet   0.1    0.9091 (0.0017)  0.9090 +- 0.0006  9.10 %
 //! 1e-2      VelocityVerlet   0.05   0.9569 (0.0017)  0.9586 +- 0.0002  4.14 %
 //! 1e-2      VelocityVerlet   0.025  0.9813 (0.0021)  0.9803 +- 0.0002  1.97 %
@@ -57,7 +61,9 @@
 //!
 //! The implicit scheme's small excess (0.2 % at dt = 0.1, 0.8 % at the
 //! default dt = 0.2, the same at both rates) is its own discretisation
-//! error, second order in dt; the Verlet gap is `~ 0.9 dt` and
+//! error, second order in dt; the pairwise split's is the same to 0.01 %,
+//! and did not move when a prototype relaxed each pair by the exact
+//! exponential or by the trapezoidal factor instead; the Verlet gap is `~ 0.9 dt` and
 //! extrapolates to -0.1 % at dt = 0. The Verlet runs at gammadot = 1e-3 use a
 //! short window (strain 1.5): their plain ratios are noisy (0.7-1 %), the
 //! closed balance is not, and only the latter is asserted for them.
@@ -205,11 +211,18 @@ fn report(label: &str, b: &Balance) {
     );
 }
 
-/// Part (a) at one rate: the default scheme at `dt` balances within 2 %.
-/// Returns the balance for the second-order check.
-fn default_scheme_balances(state: &serde_json::Value, rate: f64, strain: f64, dt: f64) -> Balance {
-    let b = measure(state, rate, Scheme::ImplicitDamping, dt, strain);
-    report(&format!("gammadot {rate:e} ImplicitDamping dt {dt}"), &b);
+/// Part (a) at one rate: `scheme` (the default one, or the pairwise split)
+/// at `dt` balances within 2 %. Returns the balance for the second-order
+/// check.
+fn balances_within_2_percent(
+    state: &serde_json::Value,
+    rate: f64,
+    strain: f64,
+    scheme: Scheme,
+    dt: f64,
+) -> Balance {
+    let b = measure(state, rate, scheme, dt, strain);
+    report(&format!("gammadot {rate:e} {scheme:?} dt {dt}"), &b);
     // The window must be long enough that the plain ratio's noise is at most
     // a quarter of the 2 % tolerance: then a correct engine fails the
     // ratio-of-means check only in a >3 sigma fluctuation (its systematic gap
@@ -223,21 +236,22 @@ fn default_scheme_balances(state: &serde_json::Value, rate: f64, strain: f64, dt
     );
     assert!(
         (0.98..=1.02).contains(&b.ratio),
-        "ImplicitDamping at dt = {dt}, gammadot = {rate:e}: mean(P)/mean(D) = {:.4} outside [0.98, 1.02]",
+        "{scheme:?} at dt = {dt}, gammadot = {rate:e}: mean(P)/mean(D) = {:.4} outside [0.98, 1.02]",
         b.ratio
     );
     // The closed balance (no boundary term) carries only its block error:
     // its 3-sigma interval must lie inside the same 2 % band.
     assert!(
         (b.closed - 1.0).abs() + 3.0 * b.block_err <= 0.02,
-        "ImplicitDamping at dt = {dt}, gammadot = {rate:e}: closed balance {:.4} +- {:.4}",
+        "{scheme:?} at dt = {dt}, gammadot = {rate:e}: closed balance {:.4} +- {:.4}",
         b.closed,
         b.block_err
     );
     b
 }
 
-/// The implicit scheme's energy error is second order in dt: the closed
+/// The energy error of the implicit scheme and of the pairwise split is
+/// second order in dt: the closed
 /// balance gap at `dt2` is `(dt2 / dt1)^2` times that at `dt1`, within 25 %
 /// (for dt = 0.1 and 0.2: a ratio in [3, 5], where a first-order error
 /// would give 2).
@@ -257,8 +271,9 @@ fn assert_second_order(rate: f64, (dt1, b1): (f64, Balance), (dt2, b2): (f64, Ba
 /// against 4 and 2.25 for dt^2).
 #[test]
 fn implicit_damping_balances_at_default_dt_gammadot_1e_2() {
-    let coarse = default_scheme_balances(state_fast(), 1e-2, 10.0, 0.1);
-    let default = default_scheme_balances(state_fast(), 1e-2, 10.0, DEFAULT_DT);
+    let implicit = Scheme::ImplicitDamping;
+    let coarse = balances_within_2_percent(state_fast(), 1e-2, 10.0, implicit, 0.1);
+    let default = balances_within_2_percent(state_fast(), 1e-2, 10.0, implicit, DEFAULT_DT);
     assert_second_order(1e-2, (0.1, coarse), (DEFAULT_DT, default));
 }
 
@@ -267,9 +282,24 @@ fn implicit_damping_balances_at_default_dt_gammadot_1e_2() {
 /// 0.0025 / 0.0031), closed 1.0021 / 1.0079 +- 0.0001 (gap ratio 3.8).
 #[test]
 fn implicit_damping_balances_at_default_dt_gammadot_1e_3() {
-    let coarse = default_scheme_balances(state_slow(), 1e-3, 6.0, 0.1);
-    let default = default_scheme_balances(state_slow(), 1e-3, 6.0, DEFAULT_DT);
+    let implicit = Scheme::ImplicitDamping;
+    let coarse = balances_within_2_percent(state_slow(), 1e-3, 6.0, implicit, 0.1);
+    let default = balances_within_2_percent(state_slow(), 1e-3, 6.0, implicit, DEFAULT_DT);
     assert_second_order(1e-3, (0.1, coarse), (DEFAULT_DT, default));
+}
+
+/// The pairwise split, same windows as the implicit scheme's tests: within
+/// 2 % at dt = 0.1 and 0.2, gap second order. Measured: closed 1.0019 /
+/// 1.0079 +- 0.0002 at gammadot = 1e-2 and 1.0020 / 1.0080 +- 0.0001 at
+/// 1e-3 (gap ratios 4.2 and 4.0), as the implicit scheme's.
+#[test]
+fn pairwise_split_balances_at_dt_0_1_and_0_2() {
+    let split = Scheme::PairwiseSplit;
+    for (rate, state, strain) in [(1e-2, state_fast(), 10.0), (1e-3, state_slow(), 6.0)] {
+        let coarse = balances_within_2_percent(state, rate, strain, split, 0.1);
+        let fine = balances_within_2_percent(state, rate, strain, split, 0.2);
+        assert_second_order(rate, (0.1, coarse), (0.2, fine));
+    }
 }
 
 /// The default solve tolerance is tight enough: the closed balance at

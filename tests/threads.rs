@@ -1,5 +1,5 @@
 //! The threaded step gives the same bits as the one-thread step: a sheared
-//! run of both schemes on 1, 2 and 3 threads ends in the same state
+//! run of every scheme on 1, 2 and 3 threads ends in the same state
 //! (positions, velocities, forces, disk order: the exact serialised state)
 //! with the same pair sums, list rebuilds, a re-sort and observed steps
 //! included.
@@ -45,4 +45,11 @@ fn implicit_damping_gives_the_same_bits_on_any_number_of_threads() {
 fn velocity_verlet_gives_the_same_bits_on_any_number_of_threads() {
     let one = final_state(1, Scheme::VelocityVerlet);
     assert!(final_state(2, Scheme::VelocityVerlet) == one, "2 threads");
+}
+
+#[test]
+fn pairwise_split_gives_the_same_bits_on_any_number_of_threads() {
+    let one = final_state(1, Scheme::PairwiseSplit);
+    assert!(final_state(2, Scheme::PairwiseSplit) == one, "2 threads");
+    assert!(final_state(3, Scheme::PairwiseSplit) == one, "3 threads");
 }

@@ -42,7 +42,7 @@ pub struct BenchArgs {
     /// Thinnest skin of the active pairs (capped at the skin).
     #[arg(long, default_value_t = rheodisk::neighbour::DEFAULT_ACTIVE_SKIN)]
     active_skin: f64,
-    /// Damping scheme: implicit (default) or verlet.
+    /// Damping scheme: implicit (default), split (pairwise) or verlet.
     #[arg(long, default_value = "implicit")]
     scheme: String,
     /// Relative tolerance of the implicit damping solve.
@@ -67,8 +67,9 @@ pub fn run(a: &BenchArgs) -> Result<()> {
 fn measure(a: &BenchArgs, threads: usize) -> Result<()> {
     let scheme = match a.scheme.as_str() {
         "implicit" => Scheme::ImplicitDamping,
+        "split" => Scheme::PairwiseSplit,
         "verlet" => Scheme::VelocityVerlet,
-        other => anyhow::bail!("--scheme {other}: allowed are implicit, verlet"),
+        other => anyhow::bail!("--scheme {other}: allowed are implicit, split, verlet"),
     };
     if a.repeat == 0 || a.steps == 0 {
         anyhow::bail!(

@@ -1,7 +1,7 @@
 //! Time stepping: velocity Verlet under Lees-Edwards shear.
 
 use crate::forces::PairSums;
-use crate::kernel::{self, Block, Record, Scratch};
+use crate::kernel::{self, Block, Record, Relaxation, Scratch};
 use crate::stripes::{COLOURS, Stripes};
 use crate::team::{Handout, Team, Window};
 use crate::{IntegrateError, PairDamping, Particles};
@@ -25,6 +25,14 @@ pub enum Scheme {
     /// dissipation and kinetic energy refer to one instant.
     #[default]
     ImplicitDamping,
+    /// Velocity Verlet for the conservative force, the damping split off
+    /// and integrated pair by pair: after the second half-kick, a sweep
+    /// relaxes each damped pair's normal velocity in turn by its own
+    /// step's decay (an L-stable approximant of `exp(-b (1/m_i + 1/m_j) dt)`),
+    /// conserving momentum, the order reversed every other step. No solve:
+    /// its cost does not grow with dt, and at dt = 0.1-0.3 its energy
+    /// balance is that of [`Scheme::ImplicitDamping`] (docs/performance.md).
+    PairwiseSplit,
 }
 
 /// Everything that evolves: enough to continue a run bit for bit.
@@ -74,8 +82,10 @@ const SOLVE_MAX_ITERATIONS: usize = 200;
 /// What one stripe keeps between the phases of a step.
 #[derive(Debug, Clone, Default)]
 struct StripeScratch {
-    /// Damped pairs of the last pair pass (the first `count`).
+    /// Damped pairs of the last pair pass (the first `count`), for the
+    /// implicit solve or (pairwise split) for the damping sweep.
     records: Vec<Record>,
+    relaxations: Vec<Relaxation>,
     count: usize,
     /// The pair pass's block scratch.
     block: Box<Block>,
@@ -424,7 +434,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         if implicit {
             // Conservative force plus damping at the predictor, and the
             // damped pairs; then the solve for the end-of-step velocity.
-            let sums = self.pair_pass::<OBSERVE, true>(team);
+            let sums = self.pair_pass::<OBSERVE, true, false>(team);
             let solved = self.solve(team, drift.norm);
             self.info.solver_iterations += solved.iterations as u64;
             if !solved.converged {
@@ -454,9 +464,16 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
                 return Err(self.non_finite());
             }
         } else {
-            // Damping from the half-step velocities, then the explicit
-            // second half-kick.
-            let sums = self.pair_pass::<OBSERVE, false>(team);
+            // Velocity Verlet: damping from the half-step velocities, then
+            // the explicit second half-kick. Pairwise split: the
+            // conservative force and the damped pairs, the second half-kick,
+            // then the pairwise damping sweep.
+            let split = self.scheme == Scheme::PairwiseSplit;
+            let sums = if split {
+                self.pair_pass::<OBSERVE, true, true>(team)
+            } else {
+                self.pair_pass::<OBSERVE, false, false>(team)
+            };
             std::mem::swap(&mut self.state.force, &mut self.scratch.acc);
             if OBSERVE {
                 self.sums = sums;
@@ -485,8 +502,54 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
             if !finite.is_finite() {
                 return Err(self.non_finite());
             }
+            if split {
+                self.damping_sweep::<OBSERVE>(team);
+            }
         }
         Ok(())
+    }
+
+    /// The pairwise damping of the last pair pass's records
+    /// ([`kernel::damping_sweep`]), colour by colour; in reverse order (the
+    /// colours and each stripe's records) on odd steps, so that two steps
+    /// compose symmetrically. With `OBSERVE`, adds the dissipative virial
+    /// and the dissipated power to the step's pair sums.
+    fn damping_sweep<const OBSERVE: bool>(&mut self, team: &Team<'_>) {
+        let reverse = self.state.step % 2 == 1;
+        let (inv_mass, pos, boundary) = (
+            &self.scratch.inv_mass,
+            &self.state.particles.pos,
+            &self.state.boundary,
+        );
+        let dt = self.dt;
+        colour_phases(
+            team,
+            &self.stripes,
+            reverse,
+            &mut self.state.particles.vel,
+            &mut self.per_stripe,
+            &|_, part, vel| {
+                part.partial = kernel::damping_sweep::<B, OBSERVE>(
+                    &part.relaxations[..part.count],
+                    reverse,
+                    vel,
+                    inv_mass,
+                    pos,
+                    boundary,
+                    dt,
+                );
+            },
+        );
+        if OBSERVE {
+            for part in &self.per_stripe {
+                let [xx, yy, xy, power] = part.partial;
+                let w = &mut self.sums.virial_dissipative;
+                w[0] += xx;
+                w[1] += yy;
+                w[2] += xy;
+                self.sums.dissipation += power;
+            }
+        }
     }
 
     /// The kick-drift pass ([`kernel::kick_drift`]) stripe by stripe; the
@@ -550,35 +613,43 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
     /// (zeroed by the kick-drift pass), with the half-step `h = dt / 2`,
     /// colour by colour; with `COLLECT`, each stripe's damped pairs go to its
     /// `records`. The pair sums, added stripe by stripe.
-    fn pair_pass<const OBSERVE: bool, const COLLECT: bool>(&mut self, team: &Team<'_>) -> PairSums {
+    fn pair_pass<const OBSERVE: bool, const COLLECT: bool, const SPLIT: bool>(
+        &mut self,
+        team: &Team<'_>,
+    ) -> PairSums {
         let stripes = &self.stripes;
         let arch = self.arch;
         let p = &self.state.particles;
         let (owners, neighbours) = self.nlist.active();
         let (potential, damping, boundary) = (&self.potential, &self.damping, &self.state.boundary);
+        let inv_mass = &self.scratch.inv_mass;
         let h = 0.5 * self.dt;
         let pass = |s: usize, part: &mut StripeScratch, force: &mut Window<'_, Vec2>| {
             let k = stripes.pairs(s);
-            let (sums, count) = arch.dispatch(kernel::PairPass::<P, D, B, OBSERVE, COLLECT> {
-                pos: &p.pos,
-                vel: &p.vel,
-                diam: &p.diameter,
-                owners: &owners[k.clone()],
-                neighbours: &neighbours[k],
-                potential,
-                damping,
-                boundary,
-                h,
-                force,
-                records: &mut part.records,
-                block: &mut part.block,
-            });
+            let (sums, count) =
+                arch.dispatch(kernel::PairPass::<P, D, B, OBSERVE, COLLECT, SPLIT> {
+                    pos: &p.pos,
+                    vel: &p.vel,
+                    inv_mass,
+                    diam: &p.diameter,
+                    owners: &owners[k.clone()],
+                    neighbours: &neighbours[k],
+                    potential,
+                    damping,
+                    boundary,
+                    h,
+                    force,
+                    records: &mut part.records,
+                    relaxations: &mut part.relaxations,
+                    block: &mut part.block,
+                });
             part.sums = sums;
             part.count = count;
         };
         colour_phases(
             team,
             stripes,
+            false,
             &mut self.scratch.acc,
             &mut self.per_stripe,
             &pass,
@@ -632,7 +703,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         while !converged && iterations < SOLVE_MAX_ITERATIONS {
             // q = h B p, and p.h B p, colour by colour.
             let dir: &[Vec2] = arrays.p;
-            colour_phases(team, stripes, arrays.q, per_stripe, &|_, part, q| {
+            colour_phases(team, stripes, false, arrays.q, per_stripe, &|_, part, q| {
                 part.partial[0] = kernel::apply_damping(&part.records[..part.count], dir, q);
             });
             let pbp = per_stripe.iter().map(|s| s.partial[0]).sum::<f64>();
@@ -724,7 +795,14 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
     /// `state.force`, and with `OBSERVE` the pair sums, at the current state.
     fn evaluate<const OBSERVE: bool>(&mut self) {
         self.scratch.acc.iter_mut().for_each(|f| *f = Vec2::zeros());
-        let sums = Team::scope(1, |team| self.pair_pass::<OBSERVE, false>(team));
+        let split = self.scheme == Scheme::PairwiseSplit;
+        let sums = Team::scope(1, |team| {
+            if split {
+                self.pair_pass::<OBSERVE, false, true>(team)
+            } else {
+                self.pair_pass::<OBSERVE, false, false>(team)
+            }
+        });
         std::mem::swap(&mut self.state.force, &mut self.scratch.acc);
         if OBSERVE {
             self.sums = sums;
@@ -856,19 +934,22 @@ impl SolveArrays<'_> {
     }
 }
 
-/// A pass over the pairs, colour by colour: `pass(s, scratch, window)` for
-/// every stripe `s`, writing `per_disk` through `window`. The stripes of one
-/// colour run at once when the list is colourable; else one after the
-/// other on the leader, in the same order (and so with the same bits).
+/// A pass over the pairs, colour by colour (the last colour first when
+/// `reverse`): `pass(s, scratch, window)` for every stripe `s`, writing
+/// `per_disk` through `window`. The stripes of one colour run at once when
+/// the list is colourable; else one after the other on the leader, in the
+/// same order (and so with the same bits).
 fn colour_phases<T: Send>(
     team: &Team<'_>,
     stripes: &Stripes,
+    reverse: bool,
     per_disk: &mut [T],
     per_stripe: &mut [StripeScratch],
     pass: &(dyn Fn(usize, &mut StripeScratch, &mut Window<'_, T>) + Sync),
 ) {
     let members = team.members();
-    for colour in 0..COLOURS {
+    for c in 0..COLOURS {
+        let colour = if reverse { COLOURS - 1 - c } else { c };
         if stripes.colourable() && members > 1 {
             let windows = stripes.windows(&mut *per_disk, colour);
             let scratch = Handout::new(per_stripe.iter_mut().map(Some));

@@ -26,6 +26,18 @@ pub(crate) struct Record {
     pub g: Vec2,
 }
 
+/// A damped pair as the pairwise sweep needs it (see [`damping_sweep`]):
+/// `g = sqrt(mu a) n` and `s = g . (gammadot dy_ij x_hat)`, the streaming
+/// part of the relative velocity. A type of its own, because the solve's
+/// records lost 8 % of the implicit step when they carried `s` too.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Relaxation {
+    pub i: u32,
+    pub j: u32,
+    pub g: Vec2,
+    pub s: f64,
+}
+
 /// The structure-of-arrays scratch of one block of pairs.
 #[derive(Clone)]
 pub(crate) struct Block {
@@ -34,6 +46,8 @@ pub(crate) struct Block {
     dy: [f64; BLOCK],
     dvx: [f64; BLOCK],
     dvy: [f64; BLOCK],
+    /// `1/m_i + 1/m_j` (pairwise split only, which needs no velocities).
+    wsum: [f64; BLOCK],
     dsum: [f64; BLOCK],
     // intermediates: the distance and 1 / (r d_ij)
     r: [f64; BLOCK],
@@ -43,6 +57,7 @@ pub(crate) struct Block {
     fy: [f64; BLOCK],
     gx: [f64; BLOCK],
     gy: [f64; BLOCK],
+    gs: [f64; BLOCK],
     b: [f64; BLOCK],
     // outputs when observing
     energy: [f64; BLOCK],
@@ -51,8 +66,9 @@ pub(crate) struct Block {
     dissipation: [f64; BLOCK],
     inside: [f64; BLOCK],
     overlap: [f64; BLOCK],
-    /// Damped pairs of the block, compacted.
+    /// Damped pairs of the block, compacted (for the solve, or the sweep).
     staged: [Record; BLOCK],
+    staged_relaxations: [Relaxation; BLOCK],
 }
 
 impl Block {
@@ -62,6 +78,7 @@ impl Block {
             dy: [0.0; BLOCK],
             dvx: [0.0; BLOCK],
             dvy: [0.0; BLOCK],
+            wsum: [0.0; BLOCK],
             dsum: [0.0; BLOCK],
             r: [0.0; BLOCK],
             inv_rd: [0.0; BLOCK],
@@ -69,8 +86,10 @@ impl Block {
             fy: [0.0; BLOCK],
             gx: [0.0; BLOCK],
             gy: [0.0; BLOCK],
+            gs: [0.0; BLOCK],
             b: [0.0; BLOCK],
             staged: [Record::default(); BLOCK],
+            staged_relaxations: [Relaxation::default(); BLOCK],
             energy: [0.0; BLOCK],
             fcx: [0.0; BLOCK],
             fcy: [0.0; BLOCK],
@@ -325,9 +344,19 @@ pub(crate) fn farthest_step(
 /// `arch.dispatch(PairPass { .. })` compiles the pass for the best vector
 /// instruction set the CPU offers (AVX2 or AVX-512 on x86-64, detected at run
 /// time; the baseline SSE2 otherwise), with no `-C target-cpu` needed.
-pub(crate) struct PairPass<'a, 'w, P, D, B, const OBSERVE: bool, const COLLECT: bool> {
+pub(crate) struct PairPass<
+    'a,
+    'w,
+    P,
+    D,
+    B,
+    const OBSERVE: bool,
+    const COLLECT: bool,
+    const SPLIT: bool,
+> {
     pub pos: &'a [Vec2],
     pub vel: &'a [Vec2],
+    pub inv_mass: &'a [f64],
     pub diam: &'a [f64],
     pub owners: &'a [u32],
     pub neighbours: &'a [u32],
@@ -338,11 +367,12 @@ pub(crate) struct PairPass<'a, 'w, P, D, B, const OBSERVE: bool, const COLLECT: 
     /// The force accumulator at the pairs' disks.
     pub force: &'a mut Window<'w, Vec2>,
     pub records: &'a mut Vec<Record>,
+    pub relaxations: &'a mut Vec<Relaxation>,
     pub block: &'a mut Block,
 }
 
-impl<P, D, B, const OBSERVE: bool, const COLLECT: bool> pulp::WithSimd
-    for PairPass<'_, '_, P, D, B, OBSERVE, COLLECT>
+impl<P, D, B, const OBSERVE: bool, const COLLECT: bool, const SPLIT: bool> pulp::WithSimd
+    for PairPass<'_, '_, P, D, B, OBSERVE, COLLECT, SPLIT>
 where
     P: PairPotential,
     D: PairDamping,
@@ -352,9 +382,10 @@ where
 
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
-        pair_pass::<P, D, B, OBSERVE, COLLECT>(
+        pair_pass::<P, D, B, OBSERVE, COLLECT, SPLIT>(
             self.pos,
             self.vel,
+            self.inv_mass,
             self.diam,
             self.owners,
             self.neighbours,
@@ -364,6 +395,7 @@ where
             self.h,
             self.force,
             self.records,
+            self.relaxations,
             self.block,
         )
     }
@@ -372,13 +404,17 @@ where
 /// The pair pass: adds to `force` the conservative force plus the damping
 /// force at the velocities `vel`, for every listed pair (`owners[k]`,
 /// `neighbours[k]`). With `COLLECT`, also writes the damped pairs to
-/// `records` (growing it when needed) and returns their number. With
-/// `OBSERVE`, returns the pair sums (the dissipative ones at `vel`).
+/// `records`, or with `SPLIT` to `relaxations` (growing it when needed),
+/// and returns their number. With
+/// `OBSERVE`, returns the pair sums (the dissipative ones at `vel`). With
+/// `SPLIT` (the pairwise split), the force is the conservative one alone,
+/// `vel` is not read; the dissipative sums are then the sweep's to add.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn pair_pass<P, D, B, const OBSERVE: bool, const COLLECT: bool>(
+fn pair_pass<P, D, B, const OBSERVE: bool, const COLLECT: bool, const SPLIT: bool>(
     pos: &[Vec2],
     vel: &[Vec2],
+    inv_mass: &[f64],
     diam: &[f64],
     owners: &[u32],
     neighbours: &[u32],
@@ -388,6 +424,7 @@ fn pair_pass<P, D, B, const OBSERVE: bool, const COLLECT: bool>(
     h: f64,
     force: &mut Window<'_, Vec2>,
     records: &mut Vec<Record>,
+    relaxations: &mut Vec<Relaxation>,
     blk: &mut Block,
 ) -> (PairSums, usize)
 where
@@ -400,7 +437,7 @@ where
     let mut count = 0usize;
     let total = neighbours.len().min(owners.len());
     let np = pos.len();
-    let (vel, diam) = (&vel[..np], &diam[..np]);
+    let (vel, diam, inv_mass) = (&vel[..np], &diam[..np], &inv_mass[..np]);
     let mut k0 = 0;
     while k0 < total {
         let m = (total - k0).min(BLOCK);
@@ -409,14 +446,18 @@ where
         for k in 0..m {
             let (i, j) = (own[k] as usize, nbr[k] as usize);
             let d = pos[i] - pos[j];
-            let v = vel[i] - vel[j];
             blk.dx[k] = d.x;
             blk.dy[k] = d.y;
-            blk.dvx[k] = v.x;
-            blk.dvy[k] = v.y;
+            if SPLIT {
+                blk.wsum[k] = inv_mass[i] + inv_mass[j];
+            } else {
+                let v = vel[i] - vel[j];
+                blk.dvx[k] = v.x;
+                blk.dvy[k] = v.y;
+            }
             blk.dsum[k] = diam[i] + diam[j];
         }
-        compute::<P, D, B, OBSERVE, COLLECT>(blk, m, &potential, &damping, &boundary, h);
+        compute::<P, D, B, OBSERVE, COLLECT, SPLIT>(blk, m, &potential, &damping, &boundary, h);
         let mut staged = 0usize;
         for k in 0..m {
             let (i, j) = (own[k] as usize, nbr[k] as usize);
@@ -425,11 +466,14 @@ where
             *force.at(j) -= f;
             if COLLECT {
                 // staged <= k < BLOCK: the mask only shows the compiler so.
-                blk.staged[staged & (BLOCK - 1)] = Record {
-                    i: own[k],
-                    j: nbr[k],
-                    g: Vec2::new(blk.gx[k], blk.gy[k]),
-                };
+                let (slot, g) = (staged & (BLOCK - 1), Vec2::new(blk.gx[k], blk.gy[k]));
+                let (i, j) = (own[k], nbr[k]);
+                if SPLIT {
+                    let s = blk.gs[k];
+                    blk.staged_relaxations[slot] = Relaxation { i, j, g, s };
+                } else {
+                    blk.staged[slot] = Record { i, j, g };
+                }
                 staged += usize::from(blk.b[k] > 0.0);
             }
             if OBSERVE {
@@ -447,12 +491,11 @@ where
         }
         if COLLECT {
             let staged = staged.min(BLOCK);
-            if count + staged > records.len() {
-                // Grows only past the largest count so far, with headroom.
-                let want = count + staged;
-                records.resize(want + want / 8 + BLOCK, Record::default());
+            if SPLIT {
+                append(relaxations, count, &blk.staged_relaxations[..staged]);
+            } else {
+                append(records, count, &blk.staged[..staged]);
             }
-            records[count..count + staged].copy_from_slice(&blk.staged[..staged]);
             count += staged;
         }
         k0 += m;
@@ -460,9 +503,20 @@ where
     (sums, count)
 }
 
+/// Writes `staged` at `count` in `records`, growing it only past the
+/// largest count so far, with headroom.
+#[inline(always)]
+fn append<R: Copy + Default>(records: &mut Vec<R>, count: usize, staged: &[R]) {
+    if count + staged.len() > records.len() {
+        let want = count + staged.len();
+        records.resize(want + want / 8 + BLOCK, R::default());
+    }
+    records[count..count + staged.len()].copy_from_slice(staged);
+}
+
 /// The arithmetic of one block: every pair, in range or not, masked.
 #[inline(always)]
-fn compute<P, D, B, const OBSERVE: bool, const COLLECT: bool>(
+fn compute<P, D, B, const OBSERVE: bool, const COLLECT: bool, const SPLIT: bool>(
     blk: &mut Block,
     m: usize,
     potential: &P,
@@ -510,14 +564,27 @@ fn compute<P, D, B, const OBSERVE: bool, const COLLECT: bool>(
         };
         let fc = if inside { e.force } else { 0.0 };
         let stream = boundary.relative_streaming_velocity(dr).dot(&n);
-        let w = blk.dvx[k] * n.x + blk.dvy[k] * n.y + stream;
-        let fm = fc - b * w;
+        let w = if SPLIT {
+            0.0
+        } else {
+            blk.dvx[k] * n.x + blk.dvy[k] * n.y + stream
+        };
+        let fm = if SPLIT { fc } else { fc - b * w };
         blk.fx[k] = fm * n.x;
         blk.fy[k] = fm * n.y;
         if COLLECT {
-            let q = (h * b).sqrt();
+            let q = if SPLIT {
+                // sqrt(mu a) = sqrt(b dt (a / x)), with x = b dt (1/m_i + 1/m_j).
+                let bdt = 2.0 * h * b;
+                (bdt * relaxed_fraction_over_x(bdt * blk.wsum[k])).sqrt()
+            } else {
+                (h * b).sqrt()
+            };
             blk.gx[k] = q * n.x;
             blk.gy[k] = q * n.y;
+            if SPLIT {
+                blk.gs[k] = q * stream;
+            }
             blk.b[k] = b;
         }
         if OBSERVE {
@@ -742,4 +809,255 @@ pub(crate) fn damping_sums<B: Boundary>(
     }
     sums.virial_dissipative = virial;
     sums.dissipation = dissipation;
+}
+
+/// Chains of the damping sweep: the records are visited as this many
+/// interleaved runs, so that consecutive updates rarely share a disk and the
+/// processor overlaps them.
+const SWEEP_CHAINS: usize = 4;
+
+/// The pairwise damping of [`crate::Scheme::PairwiseSplit`] over one
+/// stripe's damped pairs: each pair in turn relaxes its lab-frame normal
+/// velocity `u` by the factor `1 - a` of its record (see [`relaxed_fraction_over_x`]),
+/// an impulse `J = -mu a u n` on `i` and `-J` on `j` (`mu` the reduced mass),
+/// which conserves momentum and dissipates `mu u^2 a (2 - a) / 2`. Visits the
+/// records in a fixed order, or its exact reverse when `reverse` (steps
+/// alternate, so that two steps compose symmetrically). With `OBSERVE`,
+/// returns the dissipative virial `sum dr J^T / dt` (`[xx, yy, xy]`) and the
+/// dissipated power, `sum` of the energies above over `dt`; zeros otherwise.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(crate) fn damping_sweep<B: Boundary, const OBSERVE: bool>(
+    records: &[Relaxation],
+    reverse: bool,
+    vel: &mut Window<'_, Vec2>,
+    inv_mass: &[f64],
+    pos: &[Vec2],
+    boundary: &B,
+    dt: f64,
+) -> [f64; 4] {
+    let mut sums = [0.0; 4];
+    let n = records.len();
+    let run = n.div_ceil(SWEEP_CHAINS);
+    let visits = run * SWEEP_CHAINS;
+    for v in 0..visits {
+        let v = if reverse { visits - 1 - v } else { v };
+        // Visit v takes the (v / SWEEP_CHAINS)-th record of run v % SWEEP_CHAINS.
+        let k = (v % SWEEP_CHAINS) * run + v / SWEEP_CHAINS;
+        if k < n {
+            relax_pair::<B, OBSERVE>(&records[k], vel, inv_mass, pos, boundary, dt, &mut sums);
+        }
+    }
+    sums
+}
+
+/// One pair of [`damping_sweep`]. The record's `g = sqrt(mu a) n` and
+/// `s = g . (streaming velocity difference)`, so `t = g . v_ij = sqrt(mu a) u`
+/// and the impulse is `-t g`.
+#[inline(always)]
+fn relax_pair<B: Boundary, const OBSERVE: bool>(
+    d: &Relaxation,
+    vel: &mut Window<'_, Vec2>,
+    inv_mass: &[f64],
+    pos: &[Vec2],
+    boundary: &B,
+    dt: f64,
+    sums: &mut [f64; 4],
+) {
+    let (i, j) = (d.i as usize, d.j as usize);
+    let (ci, cj) = (*vel.at(i), *vel.at(j));
+    let t = d.g.dot(&(ci - cj)) + d.s;
+    let (wi, wj) = (inv_mass[i], inv_mass[j]);
+    let impulse = d.g * -t;
+    *vel.at(i) = ci + impulse * wi;
+    *vel.at(j) = cj - impulse * wj;
+    if OBSERVE {
+        let inv_dt = 1.0 / dt;
+        let dr = boundary.min_image(pos[i] - pos[j]);
+        let mut virial = [sums[0], sums[1], sums[2]];
+        PairSums::add_virial(&mut virial, dr, impulse * inv_dt);
+        sums[..3].copy_from_slice(&virial);
+        // t^2 = mu a u^2 and a = (1/m_i + 1/m_j) |g|^2.
+        let a = (wi + wj) * d.g.norm_squared();
+        sums[3] += 0.5 * t * t * (2.0 - a) * inv_dt;
+    }
+}
+
+/// The fraction `a` by which a lone damped pair's normal velocity relaxes
+/// in a step, for `x = b (1/m_i + 1/m_j) dt`: the (1, 2) Pade approximant of
+/// `1 - exp(-x)`, `a = (x + x^2 / 6) / (1 + 2x/3 + x^2/6)`. It is third order
+/// in `x` and L-stable (`a -> 1` as `x -> oo`: however stiff a pair, its
+/// damping cannot overshoot by more than 10 %), and costs a division where
+/// the exponential cost a polynomial that made the pair pass 8 ns a disk
+/// slower (docs/performance.md). Returned as `a / x`, finite at `x = 0`.
+#[inline(always)]
+pub(crate) fn relaxed_fraction_over_x(x: f64) -> f64 {
+    (1.0 + x * (1.0 / 6.0)) / (1.0 + x * (2.0 / 3.0 + x * (1.0 / 6.0)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::OverlapDamping;
+    use rheodisk_boundary::LeesEdwards;
+    use rheodisk_potential::HarmonicAttractive;
+
+    /// The sweep's records for the listed pairs, from the pair pass itself.
+    fn split_records(
+        pos: &[Vec2],
+        diam: &[f64],
+        inv_mass: &[f64],
+        pairs: &[(u32, u32)],
+        boundary: &LeesEdwards,
+        b: f64,
+        dt: f64,
+    ) -> Vec<Relaxation> {
+        let (owners, neighbours): (Vec<u32>, Vec<u32>) = pairs.iter().copied().unzip();
+        let mut force = vec![Vec2::zeros(); pos.len()];
+        let mut window = Window::new(&mut force, 0, &mut [], 0);
+        let mut relaxations = Vec::new();
+        let vel = vec![Vec2::zeros(); pos.len()];
+        let (_, count) = pair_pass::<_, _, _, false, true, true>(
+            pos,
+            &vel,
+            inv_mass,
+            diam,
+            &owners,
+            &neighbours,
+            &HarmonicAttractive::new(1e-3).unwrap(),
+            &OverlapDamping { b },
+            boundary,
+            0.5 * dt,
+            &mut window,
+            &mut Vec::new(),
+            &mut relaxations,
+            &mut Block::new(),
+        );
+        relaxations.truncate(count);
+        relaxations
+    }
+
+    fn sweep(
+        records: &[Relaxation],
+        vel: &mut [Vec2],
+        inv_mass: &[f64],
+        pos: &[Vec2],
+        boundary: &LeesEdwards,
+        dt: f64,
+        reverse: bool,
+    ) -> [f64; 4] {
+        let mut window = Window::new(vel, 0, &mut [], 0);
+        damping_sweep::<_, true>(records, reverse, &mut window, inv_mass, pos, boundary, dt)
+    }
+
+    /// A lone overlapping pair of unequal masses under shear: the sweep
+    /// relaxes the lab-frame normal velocity by nearly `exp(-x)` (third
+    /// order: within `x^4 / 72`), never overshoots by more than 10 % however
+    /// stiff, keeps the tangential velocity and the momentum, and reports
+    /// as dissipated exactly the lab-frame kinetic energy it removed, and as
+    /// virial `dr J^T / dt` of the impulse `J` it gave.
+    #[test]
+    fn a_lone_pair_relaxes_as_its_exponential() {
+        let boundary = LeesEdwards::new(10.0, 10.0, 0.03).unwrap();
+        let pos = [Vec2::new(5.3, 5.6), Vec2::new(4.5, 5.0)];
+        let diam = [1.0, 1.4];
+        let mass = [1.0, 1.96];
+        let inv_mass = [1.0 / mass[0], 1.0 / mass[1]];
+        let lab = |c: Vec2, p: Vec2| c + Vec2::new(boundary.shear_rate() * p.y, 0.0);
+        let dr = boundary.min_image(pos[0] - pos[1]);
+        let n = dr / dr.norm();
+        let tangent = Vec2::new(-n.y, n.x);
+        for (b, dt) in [
+            (2.0, 0.05),
+            (2.0, 0.1),
+            (2.0, 0.2),
+            (2.0, 0.3),
+            (500.0, 0.2),
+        ] {
+            let records = split_records(&pos, &diam, &inv_mass, &[(0, 1)], &boundary, b, dt);
+            assert_eq!(records.len(), 1);
+            let c0 = [Vec2::new(0.3, -0.2), Vec2::new(-0.1, 0.25)];
+            let mut c = c0;
+            let sums = sweep(&records, &mut c, &inv_mass, &pos, &boundary, dt, false);
+            let rel = |c: &[Vec2; 2]| lab(c[0], pos[0]) - lab(c[1], pos[1]);
+            let (u0, u1) = (rel(&c0).dot(&n), rel(&c).dot(&n));
+            let x = b * dt * (inv_mass[0] + inv_mass[1]);
+            let ratio = u1 / u0;
+            if x <= 1.0 {
+                assert!(
+                    (ratio - (-x).exp()).abs() <= x.powi(4) / 72.0,
+                    "x = {x}: ratio {ratio} against exp(-x) = {}",
+                    (-x).exp()
+                );
+            } else {
+                assert!(ratio.abs() <= 0.1, "x = {x}: ratio {ratio}");
+            }
+            assert!((rel(&c) - rel(&c0)).dot(&tangent).abs() < 1e-15);
+            let p = |c: &[Vec2; 2]| c[0] * mass[0] + c[1] * mass[1];
+            assert!((p(&c) - p(&c0)).norm() < 1e-15);
+            let ke = |c: &[Vec2; 2]| {
+                (0..2)
+                    .map(|k| 0.5 * mass[k] * lab(c[k], pos[k]).norm_squared())
+                    .sum::<f64>()
+            };
+            let removed = ke(&c0) - ke(&c);
+            assert!(removed > 0.0);
+            assert!(
+                (sums[3] * dt - removed).abs() <= 1e-14,
+                "dissipated {} against {removed}",
+                sums[3] * dt
+            );
+            let impulse = (c[0] - c0[0]) * mass[0];
+            for (k, want) in [dr.x * impulse.x, dr.y * impulse.y, dr.x * impulse.y]
+                .into_iter()
+                .enumerate()
+            {
+                assert!((sums[k] * dt - want).abs() <= 1e-15, "virial {k}");
+            }
+        }
+    }
+
+    /// Each pair's update is self-adjoint in the mass inner product, so a
+    /// sweep followed by its reverse is too (two steps compose symmetrically),
+    /// while a sweep repeated in the same order is not. A chain of five
+    /// disks (four damped pairs sharing disks), no shear.
+    #[test]
+    fn a_sweep_and_its_reverse_compose_symmetrically() {
+        let boundary = LeesEdwards::new(20.0, 20.0, 0.0).unwrap();
+        let pos: Vec<Vec2> = (0..5)
+            .map(|k| Vec2::new(5.0 + 0.9 * k as f64, 5.0 + 0.3 * (k % 2) as f64))
+            .collect();
+        let diam = [1.0; 5];
+        let mass = [1.0, 2.0, 0.5, 1.5, 1.0];
+        let inv_mass: Vec<f64> = mass.iter().map(|m| 1.0 / m).collect();
+        let pairs = [(0, 1), (1, 2), (2, 3), (3, 4)];
+        let records = split_records(&pos, &diam, &inv_mass, &pairs, &boundary, 2.0, 0.2);
+        assert_eq!(records.len(), 4);
+        let apply = |v: &[Vec2], second_reversed: bool| {
+            let mut v = v.to_vec();
+            sweep(&records, &mut v, &inv_mass, &pos, &boundary, 0.2, false);
+            sweep(
+                &records,
+                &mut v,
+                &inv_mass,
+                &pos,
+                &boundary,
+                0.2,
+                second_reversed,
+            );
+            v
+        };
+        let dot = |a: &[Vec2], b: &[Vec2]| (0..5).map(|k| mass[k] * a[k].dot(&b[k])).sum::<f64>();
+        let u: Vec<Vec2> = (0..5)
+            .map(|k| Vec2::new(0.1 * k as f64, 0.2 - 0.07 * k as f64))
+            .collect();
+        let w: Vec<Vec2> = (0..5)
+            .map(|k| Vec2::new(0.3 - 0.1 * k as f64, 0.05 * (k * k) as f64))
+            .collect();
+        let asymmetry =
+            |reversed: bool| dot(&u, &apply(&w, reversed)) - dot(&apply(&u, reversed), &w);
+        assert!(asymmetry(true).abs() < 1e-15, "{}", asymmetry(true));
+        // (3.4e-5 here: far above the rounding of the symmetric case.)
+        assert!(asymmetry(false).abs() > 1e-6, "{}", asymmetry(false));
+    }
 }
