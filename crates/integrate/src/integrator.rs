@@ -40,7 +40,8 @@ pub enum Scheme {
 pub struct State<B> {
     /// The disks.
     pub particles: Particles,
-    /// Total force on each disk from the last evaluation (used by the next half-kick).
+    /// Total force on each disk from the last evaluation (used by the next
+    /// half-kick; the conservative force alone under the pairwise split).
     pub force: Vec<Vec2>,
     /// The box with its accumulated strain.
     pub boundary: B,
