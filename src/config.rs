@@ -275,7 +275,7 @@ impl RunConfig {
     /// Largest stable timestep of the explicit damping of
     /// [`Scheme::VelocityVerlet`], `m / (4 b)`; `None` for the implicit
     /// scheme (A-stable in the damping), the pairwise split (whose pair
-    /// relaxation is L-stable) or without damping.
+    /// relaxation is A-stable too) or without damping.
     ///
     /// Damping from half-step velocities is stable while `dt beta < 2`, with
     /// `beta` the largest eigenvalue of `M^-1 B`, `B` the damping matrix of the

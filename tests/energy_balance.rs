@@ -43,10 +43,10 @@
 //! 1e-3      ImplicitDamping  0.1    1.0013 (0.0026)  1.0020 +- 0.0000 -0.20 %
 //! 1e-2      ImplicitDamping  0.2    1.0081 (0.0023)  1.0075 +- 0.0001 -0.75 %
 //! 1e-3      ImplicitDamping  0.2    1.0062 (0.0031)  1.0079 +- 0.0001 -0.79 %
-//! 1e-2      PairwiseSplit    0.1    1.0049 (0.0019)  1.0019 +- 0.0001 -0.19 %
-//! 1e-2      PairwiseSplit    0.2    1.0111 (0.0023)  1.0079 +- 0.0002 -0.79 %
-//! 1e-3      PairwiseSplit    0.1    1.0002 (0.0022)  1.0020 +- 0.0000 -0.20 %
-//! 1e-3      PairwiseSplit    0.2    1.0075 (0.0022)  1.0080 +- 0.0001 -0.80 %
+//! 1e-2      PairwiseSplit    0.1    1.0041 (0.0019)  1.0019 +- 0.0001 -0.19 %
+//! 1e-2      PairwiseSplit    0.2    1.0133 (0.0023)  1.0078 +- 0.0002 -0.78 %
+//! 1e-3      PairwiseSplit    0.1    1.0001 (0.0022)  1.0020 +- 0.0001 -0.20 %
+//! 1e-3      PairwiseSplit    0.2    1.0098 (0.0023)  1.0078 +- 0.0001 -0.78 %
 //! 1e-2      VelocityVerlet   0.1    0.9091 (0.0017)  0.9090 +- 0.0006  9.10 %
 //! 1e-2      VelocityVerlet   0.05   0.9569 (0.0017)  0.9586 +- 0.0002  4.14 %
 //! 1e-2      VelocityVerlet   0.025  0.9813 (0.0021)  0.9803 +- 0.0002  1.97 %
@@ -61,9 +61,9 @@
 //!
 //! The implicit scheme's small excess (0.2 % at dt = 0.1, 0.8 % at the
 //! default dt = 0.2, the same at both rates) is its own discretisation
-//! error, second order in dt; the pairwise split's is the same to 0.01 %,
-//! and did not move when a prototype relaxed each pair by the exact
-//! exponential or by the trapezoidal factor instead; the Verlet gap is `~ 0.9 dt` and
+//! error, second order in dt; the pairwise split's is the same to 0.02 %,
+//! and did not move when each pair was relaxed by the exact exponential or
+//! a Pade factor instead of the trapezoidal one; the Verlet gap is `~ 0.9 dt` and
 //! extrapolates to -0.1 % at dt = 0. The Verlet runs at gammadot = 1e-3 use a
 //! short window (strain 1.5): their plain ratios are noisy (0.7-1 %), the
 //! closed balance is not, and only the latter is asserted for them.
@@ -290,8 +290,8 @@ fn implicit_damping_balances_at_default_dt_gammadot_1e_3() {
 
 /// The pairwise split, same windows as the implicit scheme's tests: within
 /// 2 % at dt = 0.1 and 0.2, gap second order. Measured: closed 1.0019 /
-/// 1.0079 +- 0.0002 at gammadot = 1e-2 and 1.0020 / 1.0080 +- 0.0001 at
-/// 1e-3 (gap ratios 4.2 and 4.0), as the implicit scheme's.
+/// 1.0078 +- 0.0002 at gammadot = 1e-2 and 1.0020 / 1.0078 +- 0.0001 at
+/// 1e-3 (gap ratios 4.1 and 3.9), as the implicit scheme's.
 #[test]
 fn pairwise_split_balances_at_dt_0_1_and_0_2() {
     let split = Scheme::PairwiseSplit;

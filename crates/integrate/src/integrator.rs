@@ -27,11 +27,17 @@ pub enum Scheme {
     ImplicitDamping,
     /// Velocity Verlet for the conservative force, the damping split off
     /// and integrated pair by pair: after the second half-kick, a sweep
-    /// relaxes each damped pair's normal velocity in turn by its own
-    /// step's decay (an L-stable approximant of `exp(-b (1/m_i + 1/m_j) dt)`),
-    /// conserving momentum, the order reversed every other step. No solve:
-    /// its cost does not grow with dt, and at dt = 0.1-0.3 its energy
-    /// balance is that of [`Scheme::ImplicitDamping`] (docs/performance.md).
+    /// relaxes each damped pair's normal velocity in turn by the
+    /// trapezoidal rule for that pair alone (the factor `(1 - x/2)/(1 + x/2)`,
+    /// `x = b (1/m_i + 1/m_j) dt`), conserving momentum, the order reversed
+    /// every other step. No solve: its cost does not grow with dt, and at
+    /// dt = 0.1-0.3 its energy balance is that of
+    /// [`Scheme::ImplicitDamping`]. For slow flows: up to gammadot = 1e-3 at
+    /// dt = 0.2 its stress, pressure and contact number agree with the
+    /// small-dt values about as well as the implicit scheme's; at 1e-2 and
+    /// above its contact number is biased (docs/performance.md). The
+    /// damping is not in [`State::force`], which holds the conservative
+    /// force.
     PairwiseSplit,
 }
 
@@ -302,7 +308,8 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
 
     /// Recomputes the forces at the current positions and velocities with
     /// the step's own pair pass (conservative force plus the damping at the
-    /// current velocities), without advancing and without gathering pair
+    /// current velocities, or for the pairwise split the conservative force
+    /// alone), without advancing and without gathering pair
     /// sums: the kernel alone, for benchmarks.
     pub fn recompute_forces(&mut self) {
         self.evaluate::<false>();
@@ -613,7 +620,8 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
     /// The pair pass over the list at the current state into `scratch.acc`
     /// (zeroed by the kick-drift pass), with the half-step `h = dt / 2`,
     /// colour by colour; with `COLLECT`, each stripe's damped pairs go to its
-    /// `records`. The pair sums, added stripe by stripe.
+    /// `records` (its `relaxations` with `SPLIT`, which also leaves the
+    /// damping out of the force). The pair sums, added stripe by stripe.
     fn pair_pass<const OBSERVE: bool, const COLLECT: bool, const SPLIT: bool>(
         &mut self,
         team: &Team<'_>,
@@ -792,8 +800,9 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         self.rebuild()
     }
 
-    /// Forces (conservative plus damping at the current velocities) into
-    /// `state.force`, and with `OBSERVE` the pair sums, at the current state.
+    /// Forces (conservative plus damping at the current velocities; the
+    /// conservative force alone for the pairwise split) into `state.force`,
+    /// and with `OBSERVE` the pair sums, at the current state.
     fn evaluate<const OBSERVE: bool>(&mut self) {
         self.scratch.acc.iter_mut().for_each(|f| *f = Vec2::zeros());
         let split = self.scheme == Scheme::PairwiseSplit;

@@ -884,15 +884,18 @@ fn relax_pair<B: Boundary, const OBSERVE: bool>(
 }
 
 /// The fraction `a` by which a lone damped pair's normal velocity relaxes
-/// in a step, for `x = b (1/m_i + 1/m_j) dt`: the (1, 2) Pade approximant of
-/// `1 - exp(-x)`, `a = (x + x^2 / 6) / (1 + 2x/3 + x^2/6)`. It is third order
-/// in `x` and L-stable (`a -> 1` as `x -> oo`: however stiff a pair, its
-/// damping cannot overshoot by more than 10 %), and costs a division where
-/// the exponential cost a polynomial that made the pair pass 8 ns a disk
-/// slower (docs/performance.md). Returned as `a / x`, finite at `x = 0`.
+/// in a step, for `x = b (1/m_i + 1/m_j) dt`: the trapezoidal rule's
+/// `a = x / (1 + x/2)`, second order in `x` and A-stable (`|1 - a| < 1`).
+/// Of the factors tried it is the one that keeps a steadily driven contact
+/// at its exact terminal velocity: in a step of half-kick, half-kick and
+/// relaxation, a pair under a constant force `F` drifts at `F / b`, as the
+/// implicit scheme's does, while the exact exponential gives
+/// `(F / b) (x/2) coth(x/2)` (5 % fast at `x = 0.8`, the default dt = 0.2
+/// with `b = 2`, `m = 1`), and that bias showed in the contact number of
+/// fast flows (docs/performance.md). Returned as `a / x`, finite at `x = 0`.
 #[inline(always)]
 pub(crate) fn relaxed_fraction_over_x(x: f64) -> f64 {
-    (1.0 + x * (1.0 / 6.0)) / (1.0 + x * (2.0 / 3.0 + x * (1.0 / 6.0)))
+    1.0 / (1.0 + 0.5 * x)
 }
 
 #[cfg(test)]
@@ -951,11 +954,11 @@ mod tests {
     }
 
     /// A lone overlapping pair of unequal masses under shear: the sweep
-    /// relaxes the lab-frame normal velocity by nearly `exp(-x)` (third
-    /// order: within `x^4 / 72`), never overshoots by more than 10 % however
-    /// stiff, keeps the tangential velocity and the momentum, and reports
-    /// as dissipated exactly the lab-frame kinetic energy it removed, and as
-    /// virial `dr J^T / dt` of the impulse `J` it gave.
+    /// relaxes the lab-frame normal velocity by nearly `exp(-x)` (second
+    /// order: within `x^3 / 12`), stays stable however stiff, keeps the
+    /// tangential velocity and the momentum, and reports as dissipated
+    /// exactly the lab-frame kinetic energy it removed, and as virial
+    /// `dr J^T / dt` of the impulse `J` it gave.
     #[test]
     fn a_lone_pair_relaxes_as_its_exponential() {
         let boundary = LeesEdwards::new(10.0, 10.0, 0.03).unwrap();
@@ -985,13 +988,12 @@ mod tests {
             let ratio = u1 / u0;
             if x <= 1.0 {
                 assert!(
-                    (ratio - (-x).exp()).abs() <= x.powi(4) / 72.0,
+                    (ratio - (-x).exp()).abs() <= x.powi(3) / 12.0,
                     "x = {x}: ratio {ratio} against exp(-x) = {}",
                     (-x).exp()
                 );
-            } else {
-                assert!(ratio.abs() <= 0.1, "x = {x}: ratio {ratio}");
             }
+            assert!(ratio.abs() < 1.0, "x = {x}: ratio {ratio}");
             assert!((rel(&c) - rel(&c0)).dot(&tangent).abs() < 1e-15);
             let p = |c: &[Vec2; 2]| c[0] * mass[0] + c[1] * mass[1];
             assert!((p(&c) - p(&c0)).norm() < 1e-15);
@@ -1014,6 +1016,47 @@ mod tests {
             {
                 assert!((sums[k] * dt - want).abs() <= 1e-15, "virial {k}");
             }
+        }
+    }
+
+    /// A pair pushed apart by a steady force `F` (on `i`, `-F` on `j`, along
+    /// the line of centres) reaches, in the scheme's steps (half-kick, half-kick,
+    /// sweep), the drift velocity of the exact dynamics, `F / b`, at any dt and
+    /// however stiff. Relaxing each pair by the exact exponential would make it
+    /// `(F / b) (x / 2) coth(x / 2)`, 5 % too fast at x = 0.8 (as it was
+    /// with the Pade factor this scheme first had).
+    #[test]
+    fn a_steadily_driven_pair_drifts_at_its_exact_terminal_velocity() {
+        let boundary = LeesEdwards::new(10.0, 10.0, 0.0).unwrap();
+        let pos = [Vec2::new(5.3, 5.6), Vec2::new(4.5, 5.0)];
+        let (diam, mass) = ([1.0, 1.4], [1.0, 1.96]);
+        let inv_mass = [1.0 / mass[0], 1.0 / mass[1]];
+        let dr = boundary.min_image(pos[0] - pos[1]);
+        let n = dr / dr.norm();
+        let force = n * 3e-3;
+        // (b = 50: x = 15, where the relaxation factor is -0.77, so that 400
+        // steps converge; the factor tends to -1 as x grows.)
+        for (b, dt) in [(2.0, 0.1), (2.0, 0.2), (2.0, 0.3), (50.0, 0.2)] {
+            let records = split_records(&pos, &diam, &inv_mass, &[(0, 1)], &boundary, b, dt);
+            let h = 0.5 * dt;
+            let kick = |c: &mut [Vec2; 2]| {
+                c[0] += force * (h * inv_mass[0]);
+                c[1] -= force * (h * inv_mass[1]);
+            };
+            let mut c = [Vec2::zeros(); 2];
+            for _ in 0..400 {
+                kick(&mut c);
+                kick(&mut c);
+                sweep(&records, &mut c, &inv_mass, &pos, &boundary, dt, false);
+            }
+            // The drift velocity: the stored velocity after the next half-kick.
+            kick(&mut c);
+            let drift = (c[0] - c[1]).dot(&n);
+            let want = force.norm() / b;
+            assert!(
+                (drift - want).abs() <= 1e-12 * want,
+                "b = {b}, dt = {dt}: drift {drift:e} against F / b = {want:e}"
+            );
         }
     }
 
