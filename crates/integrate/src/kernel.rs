@@ -564,12 +564,13 @@ fn compute<P, D, B, const OBSERVE: bool, const COLLECT: bool, const SPLIT: bool>
         };
         let fc = if inside { e.force } else { 0.0 };
         let stream = boundary.relative_streaming_velocity(dr).dot(&n);
+        // The split leaves the damping to its sweep: w = 0 drops it here.
         let w = if SPLIT {
             0.0
         } else {
             blk.dvx[k] * n.x + blk.dvy[k] * n.y + stream
         };
-        let fm = if SPLIT { fc } else { fc - b * w };
+        let fm = fc - b * w;
         blk.fx[k] = fm * n.x;
         blk.fy[k] = fm * n.y;
         if COLLECT {
@@ -836,7 +837,8 @@ pub(crate) fn damping_sweep<B: Boundary, const OBSERVE: bool>(
     boundary: &B,
     dt: f64,
 ) -> [f64; 4] {
-    let mut sums = [0.0; 4];
+    let (mut virial, mut power) = ([0.0; 3], 0.0);
+    let inv_dt = 1.0 / dt;
     let n = records.len();
     let run = n.div_ceil(SWEEP_CHAINS);
     let visits = run * SWEEP_CHAINS;
@@ -845,15 +847,26 @@ pub(crate) fn damping_sweep<B: Boundary, const OBSERVE: bool>(
         // Visit v takes the (v / SWEEP_CHAINS)-th record of run v % SWEEP_CHAINS.
         let k = (v % SWEEP_CHAINS) * run + v / SWEEP_CHAINS;
         if k < n {
-            relax_pair::<B, OBSERVE>(&records[k], vel, inv_mass, pos, boundary, dt, &mut sums);
+            let d = &records[k];
+            relax_pair::<B, OBSERVE>(
+                d,
+                vel,
+                inv_mass,
+                pos,
+                boundary,
+                inv_dt,
+                &mut virial,
+                &mut power,
+            );
         }
     }
-    sums
+    [virial[0], virial[1], virial[2], power]
 }
 
 /// One pair of [`damping_sweep`]. The record's `g = sqrt(mu a) n` and
 /// `s = g . (streaming velocity difference)`, so `t = g . v_ij = sqrt(mu a) u`
-/// and the impulse is `-t g`.
+/// and the impulse is `-t g`. With `OBSERVE`, adds to `virial` and `power`.
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn relax_pair<B: Boundary, const OBSERVE: bool>(
     d: &Relaxation,
@@ -861,8 +874,9 @@ fn relax_pair<B: Boundary, const OBSERVE: bool>(
     inv_mass: &[f64],
     pos: &[Vec2],
     boundary: &B,
-    dt: f64,
-    sums: &mut [f64; 4],
+    inv_dt: f64,
+    virial: &mut [f64; 3],
+    power: &mut f64,
 ) {
     let (i, j) = (d.i as usize, d.j as usize);
     let (ci, cj) = (*vel.at(i), *vel.at(j));
@@ -872,14 +886,11 @@ fn relax_pair<B: Boundary, const OBSERVE: bool>(
     *vel.at(i) = ci + impulse * wi;
     *vel.at(j) = cj - impulse * wj;
     if OBSERVE {
-        let inv_dt = 1.0 / dt;
         let dr = boundary.min_image(pos[i] - pos[j]);
-        let mut virial = [sums[0], sums[1], sums[2]];
-        PairSums::add_virial(&mut virial, dr, impulse * inv_dt);
-        sums[..3].copy_from_slice(&virial);
+        PairSums::add_virial(virial, dr, impulse * inv_dt);
         // t^2 = mu a u^2 and a = (1/m_i + 1/m_j) |g|^2.
         let a = (wi + wj) * d.g.norm_squared();
-        sums[3] += 0.5 * t * t * (2.0 - a) * inv_dt;
+        *power += 0.5 * t * t * (2.0 - a) * inv_dt;
     }
 }
 
@@ -891,8 +902,9 @@ fn relax_pair<B: Boundary, const OBSERVE: bool>(
 /// relaxation, a pair under a constant force `F` drifts at `F / b`, as the
 /// implicit scheme's does, while the exact exponential gives
 /// `(F / b) (x/2) coth(x/2)` (5 % fast at `x = 0.8`, the default dt = 0.2
-/// with `b = 2`, `m = 1`), and that bias showed in the contact number of
-/// fast flows (docs/performance.md). Returned as `a / x`, finite at `x = 0`.
+/// with `b = 2`, `m = 1`), part of the bias the exponential-like factors
+/// showed in fast flows (docs/performance.md). Returned as `a / x`, finite
+/// at `x = 0`.
 #[inline(always)]
 pub(crate) fn relaxed_fraction_over_x(x: f64) -> f64 {
     1.0 / (1.0 + 0.5 * x)
