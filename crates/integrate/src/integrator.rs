@@ -210,7 +210,8 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
             step_limit,
             arch: pulp::Arch::new(),
         };
-        me.scratch.resize(&me.state.particles.mass);
+        me.scratch
+            .resize(&me.state.particles.mass, scheme == Scheme::ImplicitDamping);
         me.per_stripe = (0..me.stripes.count())
             .map(|_| StripeScratch::default())
             .collect();
@@ -769,16 +770,17 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
     /// Re-sorts the disks into the neighbour list's cell order (for memory
     /// locality) and rebuilds the list. Permutes every per-disk array of the
     /// state together; [`Particles::id`] keeps each disk's identity. The
-    /// solve's direction `p` and `inv_mass` (both recomputed before they are
-    /// read again) serve as the buffers of the permutation, so it costs no
-    /// memory and O(N) (following the permutation's cycles in place cost
-    /// 10.7 ms at N = 1e4 after 2000 steps, against 2 ms for the build).
+    /// force accumulator `acc` (zeroed before it is read again) and
+    /// `inv_mass` (recomputed) serve as the buffers of the permutation, so
+    /// it costs no memory and O(N) (following the permutation's cycles in
+    /// place cost 10.7 ms at N = 1e4 after 2000 steps, against 2 ms for the
+    /// build). `acc`, because it is the one vector buffer every scheme has.
     fn sort(&mut self) -> Result<(), IntegrateError> {
         let p = &mut self.state.particles;
         let Some(order) = self.nlist.cell_order(&p.pos, &self.state.boundary) else {
             return Ok(());
         };
-        let (vectors, scalars) = (&mut self.scratch.p, &mut self.scratch.inv_mass);
+        let (vectors, scalars) = (&mut self.scratch.acc, &mut self.scratch.inv_mass);
         for v in [
             &mut p.pos,
             &mut p.vel,
@@ -796,7 +798,8 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         for (id, &x) in p.id.iter_mut().zip(scalars.iter()) {
             *id = x as u32;
         }
-        self.scratch.resize(&p.mass);
+        self.scratch
+            .resize(&p.mass, self.scheme == Scheme::ImplicitDamping);
         self.rebuild()
     }
 
@@ -986,4 +989,117 @@ fn gather<T: Copy>(order: &[u32], data: &mut [T], buffer: &mut [T]) {
         *b = data[k as usize];
     }
     data.swap_with_slice(buffer);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{OverlapDamping, Particles};
+    use rand::{RngExt, SeedableRng};
+    use rand_xoshiro::Xoshiro256PlusPlus;
+    use rheodisk_boundary::LeesEdwards;
+    use rheodisk_potential::HarmonicAttractive;
+    use std::collections::BTreeSet;
+
+    /// 600 bidisperse disks at random positions (phi = 0.6), sheared at
+    /// gammadot = 1e-2 from random velocities, 30 steps in: its memory
+    /// order is far from the cell order. The step count starts at 1, so no
+    /// step has re-sorted it yet.
+    fn sheared(scheme: Scheme) -> Integrator<HarmonicAttractive, OverlapDamping, LeesEdwards> {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+        let n = 600;
+        let diameter: Vec<f64> = (0..n).map(|i| [1.0, 1.4][i % 2]).collect();
+        let area: f64 = diameter
+            .iter()
+            .map(|d| 0.25 * std::f64::consts::PI * d * d)
+            .sum();
+        let l = (area / 0.6).sqrt();
+        let pos = (0..n)
+            .map(|_| Vec2::new(rng.random::<f64>() * l, rng.random::<f64>() * l))
+            .collect();
+        let mut particles = Particles::at_rest(pos, diameter);
+        for v in &mut particles.vel {
+            *v = Vec2::new(rng.random_range(-0.05..0.05), rng.random_range(-0.05..0.05));
+        }
+        let state = State {
+            particles,
+            force: Vec::new(),
+            boundary: LeesEdwards::new(l, l, 1e-2).unwrap(),
+            step: 1,
+            time: 0.0,
+        };
+        let potential = HarmonicAttractive::new(2e-4).unwrap();
+        let damping = OverlapDamping { b: 2.0 };
+        let mut engine = Integrator::new(potential, damping, scheme, 0.1, 0.5, state).unwrap();
+        for _ in 0..30 {
+            engine.step(false).unwrap();
+        }
+        engine
+    }
+
+    /// The listed pairs (within the list's range), by the disks' ids.
+    fn pairs_by_id<B: Boundary>(
+        e: &Integrator<HarmonicAttractive, OverlapDamping, B>,
+    ) -> BTreeSet<(u32, u32)> {
+        let id = &e.state.particles.id;
+        e.nlist
+            .pairs()
+            .map(|(i, j)| (id[i].min(id[j]), id[i].max(id[j])))
+            .collect()
+    }
+
+    #[test]
+    fn a_re_sort_only_permutes_the_disks() {
+        for scheme in [
+            Scheme::ImplicitDamping,
+            Scheme::PairwiseSplit,
+            Scheme::VelocityVerlet,
+        ] {
+            let mut e = sheared(scheme);
+            // The list as the re-sort's rebuild would make it, in the old order.
+            e.rebuild().unwrap();
+            let (before, pairs) = (e.state.clone(), pairs_by_id(&e));
+            e.sort().unwrap();
+            let after = &e.state;
+            assert_ne!(
+                before.particles.id, after.particles.id,
+                "{scheme:?}: no re-order"
+            );
+            let (b, a) = (&before.particles, &after.particles);
+            let mut seen = vec![false; b.len()];
+            for k in 0..a.len() {
+                // The disk now at k was at `old`.
+                let old = a.id[k] as usize;
+                assert!(!seen[old], "{scheme:?}: disk {old} twice");
+                seen[old] = true;
+                assert_eq!(b.id[old], a.id[k]);
+                let same = (
+                    a.pos[k],
+                    a.vel[k],
+                    a.correction[k],
+                    after.force[k],
+                    a.diameter[k],
+                    a.mass[k],
+                ) == (
+                    b.pos[old],
+                    b.vel[old],
+                    b.correction[old],
+                    before.force[old],
+                    b.diameter[old],
+                    b.mass[old],
+                );
+                assert!(same, "{scheme:?}: disk {old} changed in the re-sort");
+            }
+            let listed = pairs_by_id(&e);
+            assert!(listed == pairs, "{scheme:?}: other pairs after the re-sort");
+            assert!(
+                pairs.len() > before.particles.len(),
+                "{scheme:?}: too few pairs"
+            );
+            // The re-sorted engine steps on.
+            for _ in 0..5 {
+                e.step(true).unwrap();
+            }
+        }
+    }
 }

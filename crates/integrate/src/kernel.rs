@@ -106,7 +106,8 @@ pub(crate) struct Scratch {
     /// Force accumulator of the pair pass; the solve turns it into its
     /// residual `r`.
     pub acc: Vec<Vec2>,
-    /// Solve: velocity correction, search direction and `h B p`.
+    /// Solve: velocity correction, search direction and `h B p`. Empty
+    /// unless the scheme solves (48 bytes a disk the other schemes keep).
     pub delta: Vec<Vec2>,
     pub p: Vec<Vec2>,
     pub q: Vec<Vec2>,
@@ -117,10 +118,13 @@ pub(crate) struct Scratch {
 }
 
 impl Scratch {
-    pub fn resize(&mut self, mass: &[f64]) {
+    /// Sizes the buffers for the disks of `mass`; the solve's only when
+    /// `solve`.
+    pub fn resize(&mut self, mass: &[f64], solve: bool) {
         let n = mass.len();
-        for v in [&mut self.acc, &mut self.delta, &mut self.p, &mut self.q] {
-            v.resize(n, Vec2::zeros());
+        self.acc.resize(n, Vec2::zeros());
+        for v in [&mut self.delta, &mut self.p, &mut self.q] {
+            v.resize(if solve { n } else { 0 }, Vec2::zeros());
         }
         self.inv_mass.clear();
         self.inv_mass.extend(mass.iter().map(|m| 1.0 / m));
