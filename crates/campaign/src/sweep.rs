@@ -151,8 +151,10 @@ fn write_if_changed(path: &Path, text: &str) -> Result<(), CampaignError> {
 }
 
 /// Seconds per atom-step assumed for the walltime request in
-/// `workflow.toml` (a pessimistic cluster core; the engine runs at about
-/// 60-160 ns per atom-step on one core).
+/// `workflow.toml`: a pessimistic cluster core. The default step costs
+/// 30-55 ns per atom-step on one core of this project's benchmark machines
+/// (docs/performance.md), so this leaves room for slower cores, observing
+/// steps and small N.
 pub const WALLTIME_SECONDS_PER_ATOM_STEP: f64 = 300e-9;
 
 /// The row workflow of a campaign: one action, `shear`, that runs
