@@ -149,6 +149,11 @@ pub struct Integrator<P, D, B> {
     step_limit: f64,
     /// The vector instruction set the kernels run with (detected at run time).
     arch: pulp::Arch,
+    /// Velocity Verlet inside a batch of [`Integrator::run`]: the last step
+    /// left out its second half-kick, which the next kick-drift pass gives
+    /// (one pass over the disks less a step, the same bits). Never true
+    /// between calls, so the state the caller sees is always whole.
+    pending_kick: bool,
 }
 
 impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
@@ -209,6 +214,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
             scratch: Scratch::default(),
             step_limit,
             arch: pulp::Arch::new(),
+            pending_kick: false,
         };
         me.scratch
             .resize(&me.state.particles.mass, scheme == Scheme::ImplicitDamping);
@@ -371,12 +377,14 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
     /// step also gathers the pair sums (energy, virials, dissipation,
     /// contacts) at its end.
     pub fn step(&mut self, observe: bool) -> Result<(), IntegrateError> {
-        Team::scope(1, |team| self.step_on(team, observe))
+        Team::scope(1, |team| self.step_on(team, observe, false))
     }
 
     /// Advances `steps` steps on [`Integrator::threads`] threads; the last
     /// step observes when `observe_last`. Same result as as many
-    /// [`Integrator::step`] calls.
+    /// [`Integrator::step`] calls, bit for bit (under velocity Verlet, each
+    /// step but the last leaves its second half-kick to the next step's
+    /// first pass).
     pub fn run(&mut self, steps: u64, observe_last: bool) -> Result<(), IntegrateError> {
         // One stripe (small N) or one step: nothing to share.
         let threads = if steps > 1 && self.stripes.count() > 1 {
@@ -386,21 +394,41 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         };
         Team::scope(threads, |team| {
             for k in 0..steps {
-                self.step_on(team, observe_last && k + 1 == steps)?;
+                let last = k + 1 == steps;
+                if let Err(e) = self.step_on(team, observe_last && last, !last) {
+                    // A step that failed before its kick-drift pass took
+                    // the pending half-kick (in the re-sort's rebuild):
+                    // give it here, so the caller sees a whole state.
+                    if std::mem::take(&mut self.pending_kick) {
+                        self.second_half_kick(team);
+                    }
+                    return Err(e);
+                }
             }
             Ok(())
         })
     }
 
-    fn step_on(&mut self, team: &Team<'_>, observe: bool) -> Result<(), IntegrateError> {
+    /// One step; `defer` lets velocity Verlet leave its second half-kick to
+    /// the next step (see `pending_kick`).
+    fn step_on(
+        &mut self,
+        team: &Team<'_>,
+        observe: bool,
+        defer: bool,
+    ) -> Result<(), IntegrateError> {
         if observe {
-            self.step_with::<true>(team)
+            self.step_with::<true>(team, defer)
         } else {
-            self.step_with::<false>(team)
+            self.step_with::<false>(team, defer)
         }
     }
 
-    fn step_with<const OBSERVE: bool>(&mut self, team: &Team<'_>) -> Result<(), IntegrateError> {
+    fn step_with<const OBSERVE: bool>(
+        &mut self,
+        team: &Team<'_>,
+        defer: bool,
+    ) -> Result<(), IntegrateError> {
         if self.state.step.is_multiple_of(SORT_INTERVAL) {
             self.sort()?;
         }
@@ -413,7 +441,8 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         // velocity changes by -gammadot (dy) x_hat as y moves by dy = c_y dt.
         let mut after = self.state.boundary;
         after.advance(dt);
-        let drift = self.kick_drift(team, &after, rate, implicit);
+        let pending = std::mem::take(&mut self.pending_kick);
+        let drift = self.kick_drift(team, &after, rate, implicit, pending);
         self.state.boundary = after;
         let limit = self.step_limit;
         if !(drift.max_step2 < limit * limit) {
@@ -487,28 +516,13 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
             if OBSERVE {
                 self.sums = sums;
             }
-            let members = team.members();
-            let stripes = &self.stripes;
-            let arch = self.arch;
-            let (force, inv_mass) = (&self.state.force, &self.scratch.inv_mass);
-            let work = Handout::new(
-                stripes
-                    .split(&mut self.state.particles.vel)
-                    .zip(&mut self.per_stripe)
-                    .map(Some),
-            );
-            team.run(&|m| {
-                for s in stripes.of_member(m, members) {
-                    let (vel, part) = work.take(s);
-                    let r = stripes.disks(s);
-                    part.partial[0] = arch.dispatch(
-                        #[inline(always)]
-                        || kernel::kick(vel, &force[r.clone()], &inv_mass[r.clone()], h),
-                    );
-                }
-            });
-            let finite = self.per_stripe.iter().map(|s| s.partial[0]).sum::<f64>();
-            if !finite.is_finite() {
+            if defer && !split {
+                // The next kick-drift pass gives this half-kick; a force
+                // that is not finite shows there as a step that is not.
+                self.pending_kick = true;
+                return Ok(());
+            }
+            if !self.second_half_kick(team).is_finite() {
                 return Err(self.non_finite());
             }
             if split {
@@ -516,6 +530,34 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
             }
         }
         Ok(())
+    }
+
+    /// The explicit second half-kick `c += h F / m` with `state.force`,
+    /// stripe by stripe; returns `sum |c| + |F|` (finite unless something
+    /// is).
+    fn second_half_kick(&mut self, team: &Team<'_>) -> f64 {
+        let h = 0.5 * self.dt;
+        let members = team.members();
+        let stripes = &self.stripes;
+        let arch = self.arch;
+        let (force, inv_mass) = (&self.state.force, &self.scratch.inv_mass);
+        let work = Handout::new(
+            stripes
+                .split(&mut self.state.particles.vel)
+                .zip(&mut self.per_stripe)
+                .map(Some),
+        );
+        team.run(&|m| {
+            for s in stripes.of_member(m, members) {
+                let (vel, part) = work.take(s);
+                let r = stripes.disks(s);
+                part.partial[0] = arch.dispatch(
+                    #[inline(always)]
+                    || kernel::kick(vel, &force[r.clone()], &inv_mass[r.clone()], h),
+                );
+            }
+        });
+        self.per_stripe.iter().map(|s| s.partial[0]).sum::<f64>()
     }
 
     /// The pairwise damping of the last pair pass's records
@@ -569,6 +611,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         after: &B,
         rate: f64,
         implicit: bool,
+        pending: bool,
     ) -> kernel::Drift {
         let members = team.members();
         let stripes = &self.stripes;
@@ -601,6 +644,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
                     rate,
                     dt,
                     predict: implicit,
+                    pending,
                 });
                 part.partial[..2].copy_from_slice(&[d.max_step2, d.norm]);
             }
@@ -1046,6 +1090,31 @@ mod tests {
             .pairs()
             .map(|(i, j)| (id[i].min(id[j]), id[i].max(id[j])))
             .collect()
+    }
+
+    /// A batch of [`Integrator::run`] (where velocity Verlet hands each
+    /// step's second half-kick to the next step's first pass) ends in the
+    /// same bits as single steps, across a re-sort and with the last step
+    /// observed, and leaves no half-kick pending.
+    #[test]
+    fn a_batch_gives_the_bits_of_single_steps() {
+        for scheme in [
+            Scheme::ImplicitDamping,
+            Scheme::PairwiseSplit,
+            Scheme::VelocityVerlet,
+        ] {
+            let mut batch = sheared(scheme);
+            batch.state.step = SORT_INTERVAL - 10;
+            let mut single = batch.clone();
+            batch.run(25, true).unwrap();
+            for k in 0..25 {
+                single.step(k == 24).unwrap();
+            }
+            assert!(!batch.pending_kick, "{scheme:?}: a half-kick left pending");
+            assert!(batch.state == single.state, "{scheme:?}: other state");
+            assert!(batch.sums == single.sums, "{scheme:?}: other pair sums");
+            assert_eq!(batch.info, single.info, "{scheme:?}");
+        }
     }
 
     #[test]

@@ -198,6 +198,7 @@ pub(crate) struct KickDrift<'a, B> {
     pub rate: f64,
     pub dt: f64,
     pub predict: bool,
+    pub pending: bool,
 }
 
 impl<B: Boundary> pulp::WithSimd for KickDrift<'_, B> {
@@ -205,7 +206,20 @@ impl<B: Boundary> pulp::WithSimd for KickDrift<'_, B> {
 
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) -> Drift {
-        kick_drift(
+        // A loop of its own for the pending half-kick: as a flag in the
+        // loop it cost the other schemes 3 %.
+        if self.pending {
+            self.pass::<true>()
+        } else {
+            self.pass::<false>()
+        }
+    }
+}
+
+impl<B: Boundary> KickDrift<'_, B> {
+    #[inline(always)]
+    fn pass<const PENDING: bool>(self) -> Drift {
+        kick_drift::<B, PENDING>(
             self.pos,
             self.vel,
             self.force,
@@ -224,11 +238,13 @@ impl<B: Boundary> pulp::WithSimd for KickDrift<'_, B> {
 /// First half-kick, drift and wrap in one pass. Leaves in `vel` the
 /// half-kicked, drifted peculiar velocity `c*`; when `predict`, adds the
 /// predictor of the implicit solve: `h F / m` (a full kick with the old
-/// force) plus the last solve's `correction`. Zeroes `acc`. `after` is the
-/// box already advanced by `dt`.
+/// force) plus the last solve's `correction`. With `PENDING`, first gives
+/// the last step's second half-kick `h F / m`, which that step left out
+/// (the same arithmetic as [`kick`], so the same bits). Zeroes `acc`.
+/// `after` is the box already advanced by `dt`.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-pub(crate) fn kick_drift<B: Boundary>(
+pub(crate) fn kick_drift<B: Boundary, const PENDING: bool>(
     pos: &mut [Vec2],
     vel: &mut [Vec2],
     force: &[Vec2],
@@ -267,7 +283,8 @@ pub(crate) fn kick_drift<B: Boundary>(
         |i, l| {
             let hm = h * inv_mass[i];
             let f = force[i];
-            let c = vel[i] + f * hm;
+            let v = if PENDING { vel[i] + f * hm } else { vel[i] };
+            let c = v + f * hm;
             let step = c * dt;
             let mut r = pos[i];
             r.x += step.x + rate * r.y * dt;
