@@ -1081,6 +1081,12 @@ mod tests {
         engine
     }
 
+    const SCHEMES: [Scheme; 3] = [
+        Scheme::ImplicitDamping,
+        Scheme::PairwiseSplit,
+        Scheme::VelocityVerlet,
+    ];
+
     /// The listed pairs (within the list's range), by the disks' ids.
     fn pairs_by_id<B: Boundary>(
         e: &Integrator<HarmonicAttractive, OverlapDamping, B>,
@@ -1098,11 +1104,7 @@ mod tests {
     /// observed, and leaves no half-kick pending.
     #[test]
     fn a_batch_gives_the_bits_of_single_steps() {
-        for scheme in [
-            Scheme::ImplicitDamping,
-            Scheme::PairwiseSplit,
-            Scheme::VelocityVerlet,
-        ] {
+        for scheme in SCHEMES {
             let mut batch = sheared(scheme);
             batch.state.step = SORT_INTERVAL - 10;
             let mut single = batch.clone();
@@ -1119,11 +1121,7 @@ mod tests {
 
     #[test]
     fn a_re_sort_only_permutes_the_disks() {
-        for scheme in [
-            Scheme::ImplicitDamping,
-            Scheme::PairwiseSplit,
-            Scheme::VelocityVerlet,
-        ] {
+        for scheme in SCHEMES {
             let mut e = sheared(scheme);
             // The list as the re-sort's rebuild would make it, in the old order.
             e.rebuild().unwrap();
