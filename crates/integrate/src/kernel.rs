@@ -107,7 +107,8 @@ pub(crate) struct Scratch {
     /// residual `r`.
     pub acc: Vec<Vec2>,
     /// Solve: velocity correction, search direction and `h B p`. Empty
-    /// unless the scheme solves (48 bytes a disk the other schemes keep).
+    /// unless the scheme solves: the other schemes save their 48 bytes a
+    /// disk.
     pub delta: Vec<Vec2>,
     pub p: Vec<Vec2>,
     pub q: Vec<Vec2>,
@@ -198,6 +199,8 @@ pub(crate) struct KickDrift<'a, B> {
     pub rate: f64,
     pub dt: f64,
     pub predict: bool,
+    /// The last step's second half-kick is still to be given (velocity
+    /// Verlet inside a batch).
     pub pending: bool,
 }
 
@@ -217,6 +220,7 @@ impl<B: Boundary> pulp::WithSimd for KickDrift<'_, B> {
 }
 
 impl<B: Boundary> KickDrift<'_, B> {
+    /// [`kick_drift`] with these arguments.
     #[inline(always)]
     fn pass<const PENDING: bool>(self) -> Drift {
         kick_drift::<B, PENDING>(
