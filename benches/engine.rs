@@ -129,11 +129,7 @@ fn bench(c: &mut Criterion) {
         if all > 1 {
             team_sizes.push(all);
         }
-        for scheme in [
-            Scheme::ImplicitDamping,
-            Scheme::PairwiseSplit,
-            Scheme::VelocityVerlet,
-        ] {
+        for scheme in Scheme::ALL {
             for &threads in &team_sizes {
                 let mut step =
                     c.benchmark_group(format!("step/{scheme:?}/phi={phi}/threads={threads}"));

@@ -168,11 +168,7 @@ fn pairwise_split_one_seed_and_resume_give_the_same_bits() {
 
 #[test]
 fn different_seeds_give_different_series() {
-    for scheme in [
-        Scheme::ImplicitDamping,
-        Scheme::VelocityVerlet,
-        Scheme::PairwiseSplit,
-    ] {
+    for scheme in Scheme::ALL {
         let series = |seed: u64| {
             let cfg = RunConfig {
                 run: RunSpec {

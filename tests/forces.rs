@@ -285,11 +285,7 @@ fn peculiar_momentum_conserved_under_shear() {
 /// `-gammadot c_y` term of the peculiar equations of motion, summed.
 #[test]
 fn peculiar_momentum_with_vertical_drift() {
-    for scheme in [
-        Scheme::VelocityVerlet,
-        Scheme::ImplicitDamping,
-        Scheme::PairwiseSplit,
-    ] {
+    for scheme in Scheme::ALL {
         let (worst, p0, p1, _) = run_momentum(OverlapDamping { b: 2.0 }, scheme, 1000, 0.01, 5);
         assert!(p0.y > 1.0);
         // After t = 50 at gammadot = 0.02, P_x = -P_y: a visible drift.

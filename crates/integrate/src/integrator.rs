@@ -41,6 +41,15 @@ pub enum Scheme {
     PairwiseSplit,
 }
 
+impl Scheme {
+    /// Every scheme, for the tests and benchmarks that cover them all.
+    pub const ALL: [Scheme; 3] = [
+        Scheme::ImplicitDamping,
+        Scheme::PairwiseSplit,
+        Scheme::VelocityVerlet,
+    ];
+}
+
 /// Everything that evolves: enough to continue a run bit for bit.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct State<B> {
@@ -1081,12 +1090,6 @@ mod tests {
         engine
     }
 
-    const SCHEMES: [Scheme; 3] = [
-        Scheme::ImplicitDamping,
-        Scheme::PairwiseSplit,
-        Scheme::VelocityVerlet,
-    ];
-
     /// The listed pairs (within the list's range), by the disks' ids.
     fn pairs_by_id<B: Boundary>(
         e: &Integrator<HarmonicAttractive, OverlapDamping, B>,
@@ -1104,7 +1107,7 @@ mod tests {
     /// observed, and leaves no half-kick pending.
     #[test]
     fn a_batch_gives_the_bits_of_single_steps() {
-        for scheme in SCHEMES {
+        for scheme in Scheme::ALL {
             let mut batch = sheared(scheme);
             batch.state.step = SORT_INTERVAL - 10;
             let mut single = batch.clone();
@@ -1121,7 +1124,7 @@ mod tests {
 
     #[test]
     fn a_re_sort_only_permutes_the_disks() {
-        for scheme in SCHEMES {
+        for scheme in Scheme::ALL {
             let mut e = sheared(scheme);
             // The list as the re-sort's rebuild would make it, in the old order.
             e.rebuild().unwrap();
