@@ -48,14 +48,18 @@ where
 
     fn snapshot(&self) -> Snapshot<'_> {
         let s = self.state();
+        let walls = s.boundary.walls().copied();
         Snapshot {
             step: s.step,
             time: s.time,
             strain: s.boundary.strain(),
             shear_rate: s.boundary.shear_rate(),
             box_lengths: (s.boundary.lx(), s.boundary.ly()),
+            flow_range: walls.map_or((0.0, s.boundary.ly()), |w| (w.bottom(), w.top())),
+            walls,
             particles: &s.particles,
             sums: self.pair_sums(),
+            pairs: self,
         }
     }
 

@@ -109,8 +109,11 @@ fn snapshot_sample(p: &Particles, b: &LeesEdwards, sums: &PairSums) -> Sample {
         strain: b.strain(),
         shear_rate: b.shear_rate(),
         box_lengths: (b.lx(), b.ly()),
+        flow_range: (0.0, b.ly()),
+        walls: None,
         particles: p,
         sums,
+        pairs: &(),
     })
 }
 

@@ -1,4 +1,5 @@
-//! Simulation boxes for 2D disks: [`Periodic`] and [`LeesEdwards`] shear.
+//! Simulation boxes for 2D disks: [`Periodic`], [`LeesEdwards`] shear, and
+//! rough [`Walls`] driven at imposed rate or imposed force.
 //!
 //! The box is `[0, L_x) x [0, L_y)`. Velocities in rheodisk are *peculiar*
 //! velocities `c = v - u(r)` relative to the streaming profile
@@ -81,8 +82,21 @@ pub trait Boundary: Copy + Send + Sync + std::fmt::Debug {
         r.y = into_edge(r.y, ly);
     }
 
-    /// Advances the imposed strain by `gammadot dt`.
+    /// Advances the imposed strain by `gammadot dt` (under [`Walls`]: moves
+    /// the top wall by `v_w dt`).
     fn advance(&mut self, dt: f64);
+
+    /// The rough walls of this boundary, if it has any. The integrator
+    /// freezes the disks tagged as wall disks, moves them with their wall,
+    /// and hands each step's force on the walls to [`Walls::end_step`].
+    fn walls(&self) -> Option<&Walls> {
+        None
+    }
+
+    /// Mutable access to the walls, if any.
+    fn walls_mut(&mut self) -> Option<&mut Walls> {
+        None
+    }
 }
 
 /// Nearest integer to `x` (ties to even), for `|x| < 2^51`: adding and
@@ -137,6 +151,26 @@ pub enum BoundaryError {
     /// The shear rate must be finite.
     #[error("shear_rate = {value}: must be finite")]
     NonFiniteShearRate {
+        /// The value given.
+        value: f64,
+    },
+    /// The wall planes must satisfy `0 <= bottom < top < L_y`.
+    #[error(
+        "wall planes bottom = {bottom}, top = {top}: allowed is 0 <= bottom < top < L_y = {ly}"
+    )]
+    BadWalls {
+        /// Bottom plane.
+        bottom: f64,
+        /// Top plane.
+        top: f64,
+        /// Box height.
+        ly: f64,
+    },
+    /// A wall drive's force must be finite and its mass finite and > 0.
+    #[error("wall drive {what} = {value}: force must be finite, mass finite and > 0")]
+    BadWallDrive {
+        /// `"force"` or `"mass"`.
+        what: &'static str,
         /// The value given.
         value: f64,
     },
@@ -271,6 +305,212 @@ impl Boundary for LeesEdwards {
     fn advance(&mut self, dt: f64) {
         self.strain += self.shear_rate * dt;
         self.offset = self.wrapped_offset();
+    }
+}
+
+/// How the top wall of [`Walls`] moves along `x` (the bottom wall is fixed).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum WallDrive {
+    /// Rate control: the top wall moves at the constant velocity
+    /// `v_w = gammadot_w l_y`, with `gammadot_w` this rate (1/time).
+    Rate(f64),
+    /// Stress control: the top wall is a rigid body of mass `mass` pulled
+    /// along `x` by the constant force `force` (`F0 = sigma0 L_x`); its
+    /// velocity follows `mass dv_w/dt = F0 + F_x`, with `F_x` the force the
+    /// mobile disks exert on it.
+    Force {
+        /// Applied force `F0` (units `eps / d_s`).
+        force: f64,
+        /// Mass of the wall (units `m`).
+        mass: f64,
+    },
+}
+
+/// Rough walls: periodic in `x`, bounded in `y` by two rigid walls made of
+/// frozen disks (marked in [`Walls`]' particles by a wall tag, see the
+/// integrator), the bottom one fixed and the top one driven by a
+/// [`WallDrive`].
+///
+/// Velocities are lab-frame velocities: there is no streaming profile
+/// (`shear_rate() = 0`). The box is `[0, L_x) x [0, L_y)`, where `L_y`
+/// includes an empty gap above the top wall at least one list range wide, so
+/// that the periodic image in `y` never interacts: the one minimum-image
+/// routine of [`Boundary`] serves unchanged. The walls' planes `y_b` and
+/// `y_t` are the heights at which the walls were cut from the packing
+/// (the bottom wall's disks have centres below `y_b`, the top wall's above
+/// `y_t`); `l_y = y_t - y_b` is the distance between the walls, the height
+/// the mobile disks flow in, and `gammadot_w = v_w / l_y`.
+///
+/// ```
+/// use rheodisk_boundary::{Boundary, WallDrive, Walls};
+/// let mut w = Walls::new(20.0, 40.0, 3.0, 33.0, WallDrive::Rate(1e-3)).unwrap();
+/// assert_eq!(w.l_y(), 30.0);
+/// assert!((w.top_velocity() - 0.03).abs() < 1e-15); // v_w = gammadot_w l_y
+/// w.advance(10.0);
+/// assert!((w.strain() - 1e-2).abs() < 1e-15); // the top wall moved by 0.3
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Walls {
+    lx: f64,
+    ly: f64,
+    bottom: f64,
+    top: f64,
+    drive: WallDrive,
+    velocity: f64,
+    displacement: f64,
+    force: [Vec2; 2],
+}
+
+impl Walls {
+    /// Walls in a box of lengths `lx`, `ly` (gap included), with planes at
+    /// `bottom < top`, the top wall at rest (stress control) or at its
+    /// imposed velocity (rate control).
+    pub fn new(
+        lx: f64,
+        ly: f64,
+        bottom: f64,
+        top: f64,
+        drive: WallDrive,
+    ) -> Result<Self, BoundaryError> {
+        check_lengths(lx, ly)?;
+        if !(bottom.is_finite() && top.is_finite() && 0.0 <= bottom && bottom < top && top < ly) {
+            return Err(BoundaryError::BadWalls { bottom, top, ly });
+        }
+        let mut w = Self {
+            lx,
+            ly,
+            bottom,
+            top,
+            drive,
+            velocity: 0.0,
+            displacement: 0.0,
+            force: [Vec2::zeros(); 2],
+        };
+        w.set_drive(drive)?;
+        Ok(w)
+    }
+
+    /// Changes the drive (a new stage of a protocol). Rate control sets the
+    /// top wall's velocity at once; stress control starts from the wall's
+    /// current velocity.
+    pub fn set_drive(&mut self, drive: WallDrive) -> Result<(), BoundaryError> {
+        match drive {
+            WallDrive::Rate(rate) => {
+                if !rate.is_finite() {
+                    return Err(BoundaryError::NonFiniteShearRate { value: rate });
+                }
+                self.velocity = rate * self.l_y();
+            }
+            WallDrive::Force { force, mass } => {
+                if !force.is_finite() {
+                    return Err(BoundaryError::BadWallDrive {
+                        what: "force",
+                        value: force,
+                    });
+                }
+                if !(mass.is_finite() && mass > 0.0) {
+                    return Err(BoundaryError::BadWallDrive {
+                        what: "mass",
+                        value: mass,
+                    });
+                }
+            }
+        }
+        self.drive = drive;
+        Ok(())
+    }
+
+    /// The drive.
+    pub fn drive(&self) -> WallDrive {
+        self.drive
+    }
+
+    /// Height of the bottom wall's plane.
+    pub fn bottom(&self) -> f64 {
+        self.bottom
+    }
+
+    /// Height of the top wall's plane.
+    pub fn top(&self) -> f64 {
+        self.top
+    }
+
+    /// Distance between the walls' planes, `l_y = y_t - y_b`.
+    pub fn l_y(&self) -> f64 {
+        self.top - self.bottom
+    }
+
+    /// Velocity of the top wall along `x`, `v_w`.
+    pub fn top_velocity(&self) -> f64 {
+        self.velocity
+    }
+
+    /// Velocity of wall `w` (0 bottom, 1 top).
+    pub fn velocity(&self, w: usize) -> Vec2 {
+        if w == 1 {
+            Vec2::new(self.velocity, 0.0)
+        } else {
+            Vec2::zeros()
+        }
+    }
+
+    /// The wall strain rate `gammadot_w = v_w / l_y`.
+    pub fn wall_rate(&self) -> f64 {
+        self.velocity / self.l_y()
+    }
+
+    /// Displacement of the top wall along `x` since the start.
+    pub fn displacement(&self) -> f64 {
+        self.displacement
+    }
+
+    /// Force of the mobile disks on the bottom and the top wall at the end
+    /// of the last step.
+    pub fn force(&self) -> [Vec2; 2] {
+        self.force
+    }
+
+    /// The end of a step of `dt` in which the mobile disks exerted `force`
+    /// on the walls (bottom, top): records it and, under stress control,
+    /// advances the top wall's velocity, `v_w += dt (F0 + F_x) / mass`
+    /// (semi-implicit Euler: the next step's drift uses the new velocity).
+    pub fn end_step(&mut self, dt: f64, force: [Vec2; 2]) {
+        self.force = force;
+        if let WallDrive::Force { force: f0, mass } = self.drive {
+            self.velocity += dt * (f0 + force[1].x) / mass;
+        }
+    }
+}
+
+impl Boundary for Walls {
+    #[inline(always)]
+    fn lx(&self) -> f64 {
+        self.lx
+    }
+    #[inline(always)]
+    fn ly(&self) -> f64 {
+        self.ly
+    }
+    #[inline(always)]
+    fn shear_rate(&self) -> f64 {
+        0.0
+    }
+    /// The wall strain: the top wall's displacement over `l_y`.
+    fn strain(&self) -> f64 {
+        self.displacement / self.l_y()
+    }
+    #[inline(always)]
+    fn offset(&self) -> f64 {
+        0.0
+    }
+    fn advance(&mut self, dt: f64) {
+        self.displacement += self.velocity * dt;
+    }
+    fn walls(&self) -> Option<&Walls> {
+        Some(self)
+    }
+    fn walls_mut(&mut self) -> Option<&mut Walls> {
+        Some(self)
     }
 }
 

@@ -105,3 +105,77 @@ where
     }
     sums
 }
+
+/// One interacting pair (`r < range(d_ij)`) at an observed step: what an
+/// observer that resolves the stress in space needs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PairForce {
+    /// First disk.
+    pub i: usize,
+    /// Second disk.
+    pub j: usize,
+    /// Minimum-image separation `r_i - r_j'`.
+    pub dr: Vec2,
+    /// Contact distance `d_ij`.
+    pub d_ij: f64,
+    /// Conservative force on `i` (the opposite on `j`).
+    pub conservative: Vec2,
+    /// Damping force on `i` at the current velocities (the opposite on `j`).
+    pub dissipative: Vec2,
+}
+
+/// The interacting pairs of a state, one call per observation.
+///
+/// The conservative forces are those of the step. The damping is evaluated
+/// at the current (end-of-step) velocities: exactly what the pair sums of
+/// `Scheme::ImplicitDamping` use; `VelocityVerlet`'s damping used the
+/// half-step velocities and the pairwise split's is a sweep of impulses, so
+/// for those the dissipative parts differ from the pair sums at `O(dt)`.
+pub trait PairVisitor {
+    /// Calls `f` on every interacting pair, each once.
+    fn for_each_pair(&self, f: &mut dyn FnMut(&PairForce));
+}
+
+/// No pairs (for snapshots made by hand).
+impl PairVisitor for () {
+    fn for_each_pair(&self, _f: &mut dyn FnMut(&PairForce)) {}
+}
+
+/// Visits the interacting pairs among `pairs` (candidates `(i, j)`, each
+/// once) with the plain arithmetic of [`pair_forces`].
+pub fn visit_pairs<P, D, B>(
+    particles: &Particles,
+    pairs: impl Iterator<Item = (usize, usize)>,
+    potential: &P,
+    damping: &D,
+    boundary: &B,
+    f: &mut dyn FnMut(&PairForce),
+) where
+    P: PairPotential,
+    D: PairDamping,
+    B: Boundary,
+{
+    let (pos, vel, diam) = (&particles.pos, &particles.vel, &particles.diameter);
+    for (i, j) in pairs {
+        let dr = boundary.min_image(pos[i] - pos[j]);
+        let r2 = dr.norm_squared();
+        let d_ij = 0.5 * (diam[i] + diam[j]);
+        let range = potential.range(d_ij);
+        if r2 >= range * range {
+            continue;
+        }
+        let r = r2.sqrt();
+        let n = dr / r;
+        let e = potential.eval(r, d_ij);
+        let b = damping.coefficient(r, d_ij, range);
+        let w = (vel[i] - vel[j] + boundary.relative_streaming_velocity(dr)).dot(&n);
+        f(&PairForce {
+            i,
+            j,
+            dr,
+            d_ij,
+            conservative: n * e.force,
+            dissipative: n * (-b * w),
+        });
+    }
+}

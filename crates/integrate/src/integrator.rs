@@ -928,6 +928,21 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
     }
 }
 
+/// The interacting pairs of the current state, from the list's active pairs
+/// (see [`crate::forces::visit_pairs`]).
+impl<P: PairPotential, D: PairDamping, B: Boundary> crate::PairVisitor for Integrator<P, D, B> {
+    fn for_each_pair(&self, f: &mut dyn FnMut(&crate::PairForce)) {
+        crate::forces::visit_pairs(
+            &self.state.particles,
+            self.nlist.active_pairs(),
+            &self.potential,
+            &self.damping,
+            &self.state.boundary,
+            f,
+        );
+    }
+}
+
 /// The arrays of the implicit solve, cut into stripes phase by phase.
 struct SolveArrays<'a> {
     mass: &'a [f64],

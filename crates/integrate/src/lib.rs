@@ -24,10 +24,10 @@ mod team;
 
 pub use damping::{FullRangeDamping, NoDamping, OverlapDamping, PairDamping};
 pub use error::IntegrateError;
-pub use forces::PairSums;
+pub use forces::{PairForce, PairSums, PairVisitor};
 pub use integrator::{
     DEFAULT_SOLVE_TOLERANCE, Integrator, MAX_SOLVE_TOLERANCE, Scheme, State, StepInfo,
 };
-pub use particles::Particles;
+pub use particles::{BOTTOM_WALL, MOBILE, Particles, TOP_WALL};
 
 pub use rheodisk_boundary::Vec2;

@@ -32,7 +32,20 @@ pub struct Particles {
     /// bit for bit; empty reads as zero.
     #[serde(default)]
     pub correction: Vec<Vec2>,
+    /// Wall membership of each disk between rough walls
+    /// (`rheodisk_boundary::Walls`): [`MOBILE`], [`BOTTOM_WALL`] or
+    /// [`TOP_WALL`]. Empty (the default) when every disk is mobile. Wall
+    /// disks are frozen: they move rigidly with their wall.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub wall: Vec<u8>,
 }
+
+/// Tag of a mobile disk in [`Particles::wall`].
+pub const MOBILE: u8 = 0;
+/// Tag of a disk of the bottom (fixed) wall.
+pub const BOTTOM_WALL: u8 = 1;
+/// Tag of a disk of the top (driven) wall.
+pub const TOP_WALL: u8 = 2;
 
 impl Particles {
     /// Disks at rest at `pos` with the given diameters and unit masses.
@@ -46,6 +59,22 @@ impl Particles {
             mass: vec![1.0; n],
             id: (0..n as u32).collect(),
             correction: vec![Vec2::zeros(); n],
+            wall: Vec::new(),
+        }
+    }
+
+    /// True when disk `i` is mobile (not part of a wall).
+    #[inline]
+    pub fn is_mobile(&self, i: usize) -> bool {
+        self.wall.get(i).is_none_or(|&w| w == MOBILE)
+    }
+
+    /// Number of mobile disks.
+    pub fn mobile_count(&self) -> usize {
+        if self.wall.is_empty() {
+            self.len()
+        } else {
+            self.wall.iter().filter(|&&w| w == MOBILE).count()
         }
     }
 

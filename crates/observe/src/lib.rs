@@ -14,12 +14,13 @@ mod sample;
 
 pub use average::{Estimate, block_average};
 pub use profile::{Profile, Slab};
-pub use sample::{Sample, Thermo};
+pub use sample::{Sample, Thermo, WallSample};
 
-use rheodisk_integrate::{PairSums, Particles};
+use rheodisk_boundary::Walls;
+use rheodisk_integrate::{PairSums, PairVisitor, Particles};
 
 /// What an observer sees at the end of an observed step.
-#[derive(Debug, Clone, Copy)]
+#[derive(Clone, Copy)]
 pub struct Snapshot<'a> {
     /// Steps done.
     pub step: u64,
@@ -31,16 +32,43 @@ pub struct Snapshot<'a> {
     pub shear_rate: f64,
     /// Box lengths `(L_x, L_y)`.
     pub box_lengths: (f64, f64),
-    /// The disks (peculiar velocities).
+    /// The range of `y` the mobile disks flow in: `(0, L_y)` in a periodic
+    /// or Lees-Edwards box, the walls' planes `(y_b, y_t)` between rough
+    /// walls.
+    pub flow_range: (f64, f64),
+    /// The rough walls, their drive, velocity and the force on them (`None`
+    /// in a periodic or Lees-Edwards box).
+    pub walls: Option<Walls>,
+    /// The disks (peculiar velocities; lab-frame between walls, where the
+    /// streaming rate is zero). [`Particles::wall`] tags the wall disks.
     pub particles: &'a Particles,
     /// Pair sums of this step's force evaluation.
     pub sums: &'a PairSums,
+    /// The interacting pairs with their forces, for observers that resolve
+    /// the stress in space (a pass over the list; see [`PairVisitor`]).
+    pub pairs: &'a dyn PairVisitor,
+}
+
+impl std::fmt::Debug for Snapshot<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Snapshot")
+            .field("step", &self.step)
+            .field("time", &self.time)
+            .field("strain", &self.strain)
+            .field("shear_rate", &self.shear_rate)
+            .field("box_lengths", &self.box_lengths)
+            .field("flow_range", &self.flow_range)
+            .field("walls", &self.walls)
+            .finish_non_exhaustive()
+    }
 }
 
 impl Snapshot<'_> {
-    /// Box area.
+    /// Area the stress refers to: `L_x` times the height of
+    /// [`flow_range`](Self::flow_range) (the box area under Lees-Edwards,
+    /// `L_x l_y` between walls).
     pub fn area(&self) -> f64 {
-        self.box_lengths.0 * self.box_lengths.1
+        self.box_lengths.0 * (self.flow_range.1 - self.flow_range.0)
     }
 }
 

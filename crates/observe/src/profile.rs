@@ -166,8 +166,11 @@ mod tests {
             strain: 0.3,
             shear_rate: 0.01,
             box_lengths: (10.0, 10.0),
+            flow_range: (0.0, 10.0),
+            walls: None,
             particles: &p,
             sums: &sums,
+            pairs: &(),
         };
         let mut prof = Profile::new(2, 1.0 + 1e-6);
         prof.observe(&snap);

@@ -41,6 +41,51 @@ pub struct Sample {
     pub power_in: f64,
     /// Power dissipated by the pair damping.
     pub dissipation: f64,
+    /// Between rough walls: the walls' state (zero otherwise).
+    #[serde(default)]
+    pub walls: WallSample,
+}
+
+/// The rough walls at one sample: the top wall's motion and the force the
+/// mobile disks exert on each wall (along `x`).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct WallSample {
+    /// Wall strain rate `gammadot_w = v_w / l_y`.
+    pub gammadot_w: f64,
+    /// Top wall velocity `v_w`.
+    pub velocity: f64,
+    /// Top wall displacement since the start.
+    pub displacement: f64,
+    /// `x` force of the disks on the bottom wall.
+    pub force_bottom: f64,
+    /// `x` force of the disks on the top wall.
+    pub force_top: f64,
+    /// Shear stress the walls transmit, `(F_bottom - F_top) / (2 L_x)`.
+    pub sigma_wall: f64,
+}
+
+impl WallSample {
+    /// Column names, in the order of [`WallSample::values`].
+    pub const COLUMNS: [&'static str; 6] = [
+        "gammadot_w",
+        "wall_velocity",
+        "wall_displacement",
+        "wall_force_bottom",
+        "wall_force_top",
+        "sigma_wall",
+    ];
+
+    /// The values, in the order of [`WallSample::COLUMNS`].
+    pub fn values(&self) -> [f64; 6] {
+        [
+            self.gammadot_w,
+            self.velocity,
+            self.displacement,
+            self.force_bottom,
+            self.force_top,
+            self.sigma_wall,
+        ]
+    }
 }
 
 impl Sample {
@@ -90,10 +135,12 @@ impl Sample {
     pub fn from_snapshot(s: &Snapshot<'_>) -> Self {
         let area = s.area();
         let p = s.particles;
-        let n = p.len() as f64;
         let mut kin = [0.0; 3];
         let mut ekin = 0.0;
-        for (c, m) in p.vel.iter().zip(&p.mass) {
+        for (i, (c, m)) in p.vel.iter().zip(&p.mass).enumerate() {
+            if !p.is_mobile(i) {
+                continue;
+            }
             kin[0] += m * c.x * c.x;
             kin[1] += m * c.y * c.y;
             kin[2] += m * c.x * c.y;
@@ -107,6 +154,25 @@ impl Sample {
         let pressure_of = |w: [f64; 3]| 0.5 * (w[0] + w[1]) / area;
         let sigma = sigma_kinetic + sigma_conservative + sigma_dissipative;
         let (pk, pc, pd) = (pressure_of(kin), pressure_of(wc), pressure_of(wd));
+        // Power in: the imposed shear under Lees-Edwards; between walls,
+        // the work of the walls on the disks, -(F_b . v_b + F_t . v_t).
+        let (power_in, walls) = match s.walls {
+            None => (sigma * s.shear_rate * area, WallSample::default()),
+            Some(w) => {
+                let [fb, ft] = w.force();
+                let power = -(fb.dot(&w.velocity(0)) + ft.dot(&w.velocity(1)));
+                let sample = WallSample {
+                    gammadot_w: w.wall_rate(),
+                    velocity: w.top_velocity(),
+                    displacement: w.displacement(),
+                    force_bottom: fb.x,
+                    force_top: ft.x,
+                    sigma_wall: (fb.x - ft.x) / (2.0 * s.box_lengths.0),
+                };
+                (power, sample)
+            }
+        };
+        let n = p.mobile_count() as f64;
         Self {
             strain: s.strain,
             time: s.time,
@@ -122,8 +188,9 @@ impl Sample {
             z_contact: 2.0 * s.sums.overlapping as f64 / n,
             energy_potential: s.sums.energy / n,
             energy_kinetic: ekin / n,
-            power_in: sigma * s.shear_rate * area,
+            power_in,
             dissipation: s.sums.dissipation,
+            walls,
         }
     }
 }
