@@ -32,8 +32,65 @@ pub struct RunConfig {
     pub run: RunSpec,
     /// Seed of the random packing.
     pub seed: u64,
+    /// The box: Lees-Edwards (default) or rough walls.
+    pub boundary: BoundarySpec,
+    /// A protocol of stages, each with its drive and length, run one after
+    /// the other with the state carried over exactly (empty: one stage at
+    /// `shear_rate` for `run.strain`). Samples and checkpoints keep the
+    /// clock of `shear_rate` and `run.sample_every`: a sample every
+    /// `sample_every / shear_rate` in time, in every stage.
+    pub stages: Vec<Stage>,
+    /// Start from the final state of another run folder (its checkpoint)
+    /// instead of a fresh packing; the folder is recorded here as given.
+    pub start: Option<String>,
     /// Program version that wrote this file (filled in when resolved).
     pub program_version: Option<String>,
+}
+
+/// The box of a run.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum BoundarySpec {
+    /// Lees-Edwards at the imposed rate (the study's flow curves).
+    #[default]
+    LeesEdwards,
+    /// Periodic in `x`, between two rough walls cut from the relaxed
+    /// packing (see [`crate::walls`]): the bottom wall fixed, the top one
+    /// driven by the stage's drive. `system.n` counts the wall disks too.
+    Walls {
+        /// Thickness of each wall (units of `d_s`), at least the largest
+        /// interaction range.
+        thickness: f64,
+        /// Mass of the top wall under a stress drive (`None`: the mass of
+        /// its disks).
+        mass: Option<f64>,
+    },
+}
+
+/// One stage of a protocol.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Stage {
+    /// What drives the flow.
+    pub drive: Drive,
+    /// Length in strain (rate drives only).
+    #[serde(default)]
+    pub strain: Option<f64>,
+    /// Length in time.
+    #[serde(default)]
+    pub time: Option<f64>,
+}
+
+/// The drive of a stage.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum Drive {
+    /// Imposed rate `gammadot` (Lees-Edwards, or the top wall at
+    /// `v_w = gammadot l_y`).
+    Rate(f64),
+    /// Imposed shear stress `sigma0` (walls only): the top wall pulled by
+    /// `F0 = sigma0 L_x`.
+    Stress(f64),
 }
 
 impl Default for RunConfig {
@@ -51,6 +108,9 @@ impl Default for RunConfig {
             }),
             run: RunSpec::default(),
             seed: 1,
+            boundary: BoundarySpec::LeesEdwards,
+            stages: Vec::new(),
+            start: None,
             program_version: None,
         }
     }
@@ -164,6 +224,9 @@ pub struct RunSpec {
     /// Number of slabs in `y` for the local profiles of `v_x`, shear rate and
     /// `z` (written to `profile.csv`, averaged over the window); `None`: off.
     pub profile_slabs: Option<usize>,
+    /// Strain between the time-resolved profiles of `profiles.csv`
+    /// (`None`: a quarter of `checkpoint_every`); at least `sample_every`.
+    pub profile_every: Option<f64>,
 }
 
 impl Default for RunSpec {
@@ -175,6 +238,7 @@ impl Default for RunSpec {
             blocks: 16,
             checkpoint_every: 1.0,
             profile_slabs: None,
+            profile_every: None,
         }
     }
 }
@@ -406,16 +470,153 @@ impl RunConfig {
                 ),
             ));
         }
-        if r.profile_slabs == Some(0) {
+        if let Some(k) = r.profile_slabs
+            && !(2..=MAX_PROFILE_SLABS).contains(&k)
+        {
             return Err(E::out_of_range(
                 "run.profile_slabs",
-                0.0,
-                "Some(k) with k >= 1, or None",
+                k as f64,
+                format!("Some(k) with 2 <= k <= {MAX_PROFILE_SLABS}, or None"),
             ));
         }
+        if let Some(every) = r.profile_every
+            && !(every.is_finite() && every >= r.sample_every)
+        {
+            return Err(E::out_of_range(
+                "run.profile_every",
+                every,
+                format!("finite and >= run.sample_every = {}", r.sample_every),
+            ));
+        }
+        self.validate_protocol()?;
         if let Some(f) = &self.relax {
             check_positive("relax.force_tolerance", f.force_tolerance)?;
             check_positive("relax.dt", f.dt)?;
+        }
+        Ok(())
+    }
+}
+
+/// Most slabs a profile may have.
+pub const MAX_PROFILE_SLABS: usize = 10_000;
+
+impl RunConfig {
+    /// The largest interaction range of a pair (the large disks').
+    pub fn max_range(&self) -> f64 {
+        self.range_factor() * self.system.size_ratio
+    }
+
+    /// Checks the boundary and the stages.
+    fn validate_protocol(&self) -> Result<(), ConfigError> {
+        use ConfigError as E;
+        let walls = match self.boundary {
+            BoundarySpec::LeesEdwards => false,
+            BoundarySpec::Walls { thickness, mass } => {
+                let range = self.max_range();
+                if !(thickness.is_finite() && thickness >= range) {
+                    return Err(E::out_of_range(
+                        "boundary.Walls.thickness",
+                        thickness,
+                        format!(
+                            "finite and at least the largest interaction range, size_ratio (1 + 2u) = {range:.4}"
+                        ),
+                    ));
+                }
+                if let Some(m) = mass
+                    && !(m.is_finite() && m > 0.0)
+                {
+                    return Err(E::out_of_range(
+                        "boundary.Walls.mass",
+                        m,
+                        "finite and > 0 (or None: the mass of the wall's disks)",
+                    ));
+                }
+                if self.integrator.scheme == Scheme::PairwiseSplit {
+                    return Err(E::out_of_range(
+                        "integrator.scheme",
+                        f64::NAN,
+                        "ImplicitDamping or VelocityVerlet between walls (PairwiseSplit's damping impulses do not enter the wall force)",
+                    ));
+                }
+                true
+            }
+        };
+        for (k, stage) in self.stages.iter().enumerate() {
+            let field = |name: &str| format!("stages[{k}].{name}");
+            match stage.drive {
+                Drive::Rate(rate) => {
+                    if !(rate.is_finite() && rate >= 0.0) {
+                        return Err(E::out_of_range(
+                            &field("drive.Rate"),
+                            rate,
+                            "finite and >= 0",
+                        ));
+                    }
+                    if !walls && rate.to_bits() != self.shear_rate.to_bits() {
+                        return Err(E::out_of_range(
+                            &field("drive.Rate"),
+                            rate,
+                            format!(
+                                "the run's shear_rate = {} under Lees-Edwards (a rate step is a new run: `start` from this one), any rate between walls",
+                                self.shear_rate
+                            ),
+                        ));
+                    }
+                }
+                Drive::Stress(sigma0) => {
+                    if !walls {
+                        return Err(E::out_of_range(
+                            &field("drive.Stress"),
+                            sigma0,
+                            "a stress drive needs boundary: Walls(..); a periodic or Lees-Edwards box imposes a rate",
+                        ));
+                    }
+                    if !sigma0.is_finite() {
+                        return Err(E::out_of_range(&field("drive.Stress"), sigma0, "finite"));
+                    }
+                }
+            }
+            match (stage.strain, stage.time, stage.drive) {
+                (None, None, _) => {
+                    return Err(E::out_of_range(
+                        &field("strain"),
+                        f64::NAN,
+                        "a length: strain: Some(..) (rate drives) or time: Some(..)",
+                    ));
+                }
+                (Some(_), Some(t), _) => {
+                    return Err(E::out_of_range(
+                        &field("time"),
+                        t,
+                        "None when strain is given (one length per stage)",
+                    ));
+                }
+                (Some(g), None, Drive::Stress(_)) => {
+                    return Err(E::out_of_range(
+                        &field("strain"),
+                        g,
+                        "None under a stress drive, whose strain is not known ahead: give time",
+                    ));
+                }
+                (Some(g), None, Drive::Rate(r)) => {
+                    check_positive(&field("strain"), g)?;
+                    if r == 0.0 {
+                        return Err(E::out_of_range(
+                            &field("strain"),
+                            g,
+                            "None at rate 0: give time",
+                        ));
+                    }
+                }
+                (None, Some(t), _) => check_positive(&field("time"), t)?,
+            }
+        }
+        if walls && self.stages.is_empty() {
+            return Err(E::out_of_range(
+                "stages",
+                0.0,
+                "at least one stage between walls, e.g. stages: [(drive: Rate(1e-4), strain: Some(10.0))]",
+            ));
         }
         Ok(())
     }

@@ -23,15 +23,22 @@
 pub mod config;
 mod error;
 mod packing;
+pub mod protocol;
 pub mod run;
 mod simulation;
+pub mod walls;
 
 pub use config::RunConfig;
 pub use error::Error;
 pub use packing::Packing;
-pub use simulation::{DEFAULT_DT, Dynamics, Simulation, SimulationBuilder};
+pub use simulation::{
+    AutoBoundary, BoundaryChoice, DEFAULT_DT, Dynamics, GivenBoundary, Simulation,
+    SimulationBuilder,
+};
 
-pub use rheodisk_boundary::{self as boundary, Boundary, LeesEdwards, Periodic, Vec2};
+pub use rheodisk_boundary::{
+    self as boundary, Boundary, LeesEdwards, Periodic, Vec2, WallDrive, Walls,
+};
 pub use rheodisk_integrate::{
     self as integrate, FullRangeDamping, NoDamping, OverlapDamping, PairDamping, PairSums,
     Particles, Scheme, State, StepInfo, fire::FireParams,

@@ -5,14 +5,23 @@
 //! DIR/config.ron        resolved run file (seed and program version included)
 //! DIR/timeseries.csv    one row per sample (see `Sample::COLUMNS`)
 //! DIR/summary.json      steady-state means with block-average errors
-//! DIR/profile.csv       local profiles in y (when `run.profile_slabs` is set)
+//! DIR/profile.csv       local profiles in y, the window's average with block
+//!                       errors (when `run.profile_slabs` is set)
+//! DIR/profiles.csv      the same per frame of `run.profile_every`, appended
+//!                       as they come (long format: strain, slab, fields)
 //! DIR/checkpoint.json   exact state; `resume` continues bit for bit
 //! ```
 
-use crate::config::{DampingSpec, RunConfig};
-use crate::{Error, Simulation, SimulationBuilder};
-use rheodisk_integrate::{FullRangeDamping, NoDamping, OverlapDamping, PairDamping, StepInfo};
-use rheodisk_observe::{Estimate, Observer, Profile, Sample, Snapshot, block_average};
+use crate::config::{BoundarySpec, DampingSpec, Drive, RunConfig};
+use crate::{BoundaryChoice, Error, Simulation, SimulationBuilder};
+use rheodisk_boundary::{Boundary, Periodic, WallDrive, Walls};
+use rheodisk_integrate::fire;
+use rheodisk_integrate::{
+    FullRangeDamping, NoDamping, OverlapDamping, Particles, StepInfo, TOP_WALL,
+};
+use rheodisk_observe::{
+    Band, Estimate, Observer, Profile, ProfileFrame, Sample, Snapshot, WallSample, block_average,
+};
 use rheodisk_potential::{HarmonicAttractive, Hertzian, PairPotential, PotentialSpec};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -26,45 +35,143 @@ pub const TIMESERIES_FILE: &str = "timeseries.csv";
 pub const SUMMARY_FILE: &str = "summary.json";
 /// Checkpoint file.
 pub const CHECKPOINT_FILE: &str = "checkpoint.json";
-/// Profile file.
+/// Profile file (the window average).
 pub const PROFILE_FILE: &str = "profile.csv";
+/// Time-resolved profiles, one frame every `run.profile_every`.
+pub const PROFILES_FILE: &str = "profiles.csv";
 
 impl RunConfig {
     /// Validates the configuration and builds its simulation, from a fresh
-    /// packing or from a serialised state.
+    /// packing (cut into a channel between rough walls if the boundary says
+    /// so) or from a serialised state.
     pub fn simulation(&self, state: Option<serde_json::Value>) -> Result<Simulation, Error> {
         self.validate()?;
-        let mut b = Simulation::builder()
-            .packing(self.packing())
-            .shear_rate(self.shear_rate)
+        match self.potential {
+            PotentialSpec::HarmonicAttractive { u, eps } => {
+                self.with_box(HarmonicAttractive::with_eps(u, eps)?, state)
+            }
+            PotentialSpec::Hertzian { eps } => self.with_box(Hertzian::new(eps)?, state),
+        }
+    }
+
+    fn with_box<P: PairPotential + 'static>(
+        &self,
+        potential: P,
+        state: Option<serde_json::Value>,
+    ) -> Result<Simulation, Error> {
+        let b = Simulation::builder()
+            .potential(potential)
             .dt(self.integrator.dt)
             .scheme(self.integrator.scheme)
             .skin(self.integrator.skin)
             .active_skin(self.integrator.active_skin)
             .solve_tolerance(self.integrator.solve_tolerance)
             .threads(self.integrator.threads)
-            .relax(self.relax)
             .mass(self.system.mass)
             .sample_every_steps(self.steps_per_sample());
-        if let Some(s) = state {
-            b = b.state(s);
+        match (self.boundary, state) {
+            (BoundarySpec::LeesEdwards, state) => {
+                let mut b = b
+                    .packing(self.packing())
+                    .shear_rate(self.shear_rate)
+                    .relax(self.relax);
+                if let Some(s) = state {
+                    b = b.state(s);
+                }
+                with_damping(b, self.damping)
+            }
+            (BoundarySpec::Walls { .. }, Some(state)) => {
+                let walls: Walls = state
+                    .get("boundary")
+                    .cloned()
+                    .and_then(|v| serde_json::from_value(v).ok())
+                    .ok_or_else(|| Error::Format {
+                        path: "checkpoint".into(),
+                        message: "the state has no rough walls (boundary: Walls needs a state saved between walls)".into(),
+                    })?;
+                with_damping(b.boundary(walls).state(state), self.damping)
+            }
+            (BoundarySpec::Walls { thickness, .. }, None) => {
+                let (particles, walls) = self.channel(&potential, thickness)?;
+                let lengths = (walls.lx(), walls.ly());
+                with_damping(
+                    b.particles(particles, lengths).boundary(walls),
+                    self.damping,
+                )
+            }
         }
-        match self.potential {
-            PotentialSpec::HarmonicAttractive { u, eps } => with_damping(
-                b.potential(HarmonicAttractive::with_eps(u, eps)?),
-                self.damping,
-            ),
-            PotentialSpec::Hertzian { eps } => {
-                with_damping(b.potential(Hertzian::new(eps)?), self.damping)
+    }
+
+    /// The random packing, relaxed in its periodic box, cut into a channel
+    /// between rough walls ([`crate::walls::cut_channel`]) and driven by the
+    /// first stage.
+    fn channel<P: PairPotential>(
+        &self,
+        potential: &P,
+        thickness: f64,
+    ) -> Result<(Particles, Walls), Error> {
+        let packing = self.packing();
+        packing.validate()?;
+        let mut particles = packing.generate();
+        particles
+            .mass
+            .iter_mut()
+            .for_each(|m| *m = self.system.mass);
+        let (lx, h) = packing.box_lengths();
+        if let Some(params) = self.relax {
+            fire::minimise(&mut particles, &Periodic::new(lx, h)?, potential, params)?;
+        }
+        let gap = self.max_range() + self.integrator.skin + 1.0;
+        let (particles, mut walls) = crate::walls::cut_channel(
+            particles,
+            (lx, h),
+            thickness,
+            self.max_range(),
+            gap,
+            WallDrive::Rate(0.0),
+        )?;
+        let first = self.schedule()[0].drive;
+        walls.set_drive(self.wall_drive(first, &walls, &particles))?;
+        Ok((particles, walls))
+    }
+
+    /// The walls' drive for a stage: rate, or the force `sigma0 L_x` on a
+    /// top wall of mass `boundary.Walls.mass` (the mass of its disks by
+    /// default).
+    pub fn wall_drive(&self, drive: Drive, walls: &Walls, particles: &Particles) -> WallDrive {
+        match drive {
+            Drive::Rate(r) => WallDrive::Rate(r),
+            Drive::Stress(sigma0) => {
+                let given = match self.boundary {
+                    BoundarySpec::Walls { mass, .. } => mass,
+                    BoundarySpec::LeesEdwards => None,
+                };
+                let mass = given.unwrap_or_else(|| {
+                    particles
+                        .wall
+                        .iter()
+                        .zip(&particles.mass)
+                        .filter(|&(&w, _)| w == TOP_WALL)
+                        .map(|(_, m)| m)
+                        .sum()
+                });
+                WallDrive::Force {
+                    force: sigma0 * walls.lx(),
+                    mass,
+                }
             }
         }
     }
 }
 
-fn with_damping<P: PairPotential + 'static, D: PairDamping + 'static>(
-    b: SimulationBuilder<P, D>,
+fn with_damping<P, K>(
+    b: SimulationBuilder<P, OverlapDamping, K>,
     spec: DampingSpec,
-) -> Result<Simulation, Error> {
+) -> Result<Simulation, Error>
+where
+    P: PairPotential + 'static,
+    K: BoundaryChoice,
+{
     match spec {
         DampingSpec::Overlap { b: c } => b.damping(OverlapDamping { b: c }).build(),
         DampingSpec::FullRange { b: c } => b.damping(FullRangeDamping { b: c }).build(),
@@ -90,6 +197,53 @@ pub struct Checkpoint {
     /// sample strains and the averaging window are measured from it.
     #[serde(default)]
     pub strain_origin: f64,
+    /// The stage of each sample (empty for a run without stages).
+    #[serde(default)]
+    pub sample_stages: Vec<u32>,
+    /// Length of `profiles.csv` in bytes when the checkpoint was written:
+    /// a resumed run cuts the file back to it.
+    #[serde(default)]
+    pub profiles_bytes: u64,
+}
+
+/// Between rough walls: the walls' means over the window.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+pub struct WallSummary {
+    /// Wall strain rate `gammadot_w = v_w / l_y`.
+    pub gammadot_w: Estimate,
+    /// Shear stress the walls transmit, `(F_bottom - F_top) / (2 L_x)`.
+    pub sigma_wall: Estimate,
+    /// `x` force of the disks on the bottom wall.
+    pub force_bottom: Estimate,
+    /// `x` force of the disks on the top wall.
+    pub force_top: Estimate,
+    /// Distance between the walls' planes, `l_y`.
+    pub l_y: f64,
+}
+
+/// One stage of a protocol, as it ran.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct StageSummary {
+    /// Index in `stages`.
+    pub index: usize,
+    /// `"rate"` or `"stress"`.
+    pub kind: String,
+    /// Imposed rate (rate stages).
+    pub gammadot: Option<f64>,
+    /// Imposed stress (stress stages).
+    pub sigma0: Option<f64>,
+    /// Time and strain at the stage's first and last sample.
+    pub start_time: f64,
+    /// See `start_time`.
+    pub end_time: f64,
+    /// See `start_time`.
+    pub start_strain: f64,
+    /// See `start_time`.
+    pub end_strain: f64,
+    /// Mean wall rate over the stage's second half (between walls).
+    pub gammadot_w: Option<f64>,
+    /// Mean shear stress over the stage's second half.
+    pub sigma: f64,
 }
 
 /// The steady-state result of a run.
@@ -144,6 +298,16 @@ pub struct Summary {
     pub wall_seconds: f64,
     /// Program version.
     pub program_version: String,
+    /// Between rough walls: the walls' rate and force.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub walls: Option<WallSummary>,
+    /// The stages of a protocol (empty without `stages`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub stages: Vec<StageSummary>,
+    /// The shear-band measure of the time-resolved profiles (with
+    /// `run.profile_slabs`), see [`rheodisk_observe::Band`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub band: Option<Band>,
 }
 
 impl Summary {
@@ -160,6 +324,17 @@ impl Summary {
             .iter()
             .filter(|s| s.strain >= config.run.transient - 1e-9)
             .collect();
+        Self::from_window(config, &window, steps, info, wall_seconds)
+    }
+
+    /// Steady-state averages over the samples of `window`.
+    pub fn from_window(
+        config: &RunConfig,
+        window: &[&Sample],
+        steps: u64,
+        info: StepInfo,
+        wall_seconds: f64,
+    ) -> Option<Self> {
         let blocks = config.run.blocks;
         let est = |f: fn(&Sample) -> f64| {
             let v: Vec<f64> = window.iter().map(|s| f(s)).collect();
@@ -171,10 +346,20 @@ impl Summary {
             PotentialSpec::HarmonicAttractive { u, .. } => u,
             PotentialSpec::Hertzian { .. } => 0.0,
         };
+        let walls = match config.boundary {
+            BoundarySpec::LeesEdwards => None,
+            BoundarySpec::Walls { .. } => Some(WallSummary {
+                gammadot_w: est(|s| s.walls.gammadot_w)?,
+                sigma_wall: est(|s| s.walls.sigma_wall)?,
+                force_bottom: est(|s| s.walls.force_bottom)?,
+                force_top: est(|s| s.walls.force_top)?,
+                l_y: 0.0,
+            }),
+        };
         Some(Self {
             phi: config.system.phi,
             u,
-            gammadot: config.shear_rate,
+            gammadot: walls.map_or(config.shear_rate, |w| w.gammadot_w.mean),
             n: config.system.n,
             seed: config.seed,
             dt: config.integrator.dt,
@@ -196,6 +381,9 @@ impl Summary {
             refreshes: info.refreshes,
             wall_seconds,
             program_version: crate::VERSION.to_owned(),
+            walls,
+            stages: Vec::new(),
+            band: None,
         })
     }
 }
@@ -237,10 +425,31 @@ fn read(path: &Path) -> Result<String, Error> {
 
 /// The time series as CSV text.
 pub fn timeseries_csv(samples: &[Sample]) -> String {
-    let mut out = Sample::COLUMNS.join(",");
+    timeseries_csv_with(samples, false, &[])
+}
+
+/// The time series as CSV text: [`Sample::COLUMNS`], then with `walls` the
+/// walls' columns ([`WallSample::COLUMNS`]), then with `stages` (one per
+/// sample) the column `stage`.
+pub fn timeseries_csv_with(samples: &[Sample], walls: bool, stages: &[u32]) -> String {
+    let mut header: Vec<&str> = Sample::COLUMNS.to_vec();
+    if walls {
+        header.extend(WallSample::COLUMNS);
+    }
+    let staged = !stages.is_empty();
+    if staged {
+        header.push("stage");
+    }
+    let mut out = header.join(",");
     out.push('\n');
-    for s in samples {
-        let row: Vec<String> = s.values().iter().map(|v| format!("{v:e}")).collect();
+    for (k, s) in samples.iter().enumerate() {
+        let mut row: Vec<String> = s.values().iter().map(|v| format!("{v:e}")).collect();
+        if walls {
+            row.extend(s.walls.values().iter().map(|v| format!("{v:e}")));
+        }
+        if staged {
+            row.push(stages.get(k).map_or(String::new(), |i| i.to_string()));
+        }
         out.push_str(&row.join(","));
         out.push('\n');
     }
@@ -258,16 +467,46 @@ pub struct RunOutcome {
     pub samples: Vec<Sample>,
 }
 
-/// Starts a run of `config` in `dir` (created if needed) and runs it to the end.
+/// Starts a run of `config` in `dir` (created if needed) and runs it to the
+/// end; from the final state of the run folder `config.start` if it is set
+/// (as [`start_from_state`]).
 pub fn start(
     config: &RunConfig,
     dir: &Path,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<RunOutcome, Error> {
+    if let Some(from) = &config.start {
+        config.validate()?;
+        let state = final_state(Path::new(from))?;
+        return start_from_state(config, dir, state, progress);
+    }
     let resolved = prepare(config, dir)?;
     let sim = resolved.simulation(None)?;
     let profile = fresh_profile(&resolved);
-    execute(resolved, sim, Vec::new(), profile, 0.0, 0.0, dir, progress)
+    execute(
+        resolved,
+        sim,
+        Resumed::default(),
+        profile,
+        0.0,
+        dir,
+        progress,
+    )
+}
+
+/// The final state of the run folder `from` (its checkpoint's).
+fn final_state(from: &Path) -> Result<serde_json::Value, Error> {
+    let path = from.join(CHECKPOINT_FILE);
+    let cp: Checkpoint = serde_json::from_str(&read(&path).map_err(|_| Error::Format {
+        path: path.clone(),
+        message:
+            "start: no checkpoint here to start from (the folder of a run, finished or not)".into(),
+    })?)
+    .map_err(|e| Error::Format {
+        path: path.clone(),
+        message: e.to_string(),
+    })?;
+    Ok(cp.state)
 }
 
 /// Validates `config`, creates `dir` and writes the resolved run file
@@ -286,10 +525,7 @@ fn prepare(config: &RunConfig, dir: &Path) -> Result<RunConfig, Error> {
 
 /// The empty local profile a run accumulates, if it asks for one.
 fn fresh_profile(config: &RunConfig) -> Option<Profile> {
-    config
-        .run
-        .profile_slabs
-        .map(|k| Profile::new(k, config.range_factor()))
+    config.run.profile_slabs.map(Profile::new)
 }
 
 /// Starts a run of `config` in `dir` from a serialised state (for example the
@@ -324,16 +560,19 @@ pub fn start_from_state(
         }
     }
     let resolved = prepare(config, dir)?;
-    let sim = resolved.simulation(Some(state))?;
+    let mut sim = resolved.simulation(Some(state))?;
     let origin = sim.dynamics().strain();
+    apply_drive(&resolved, &mut sim, 1)?;
     let profile = fresh_profile(&resolved);
     execute(
         resolved,
         sim,
-        Vec::new(),
+        Resumed {
+            strain_origin: origin,
+            ..Resumed::default()
+        },
         profile,
         0.0,
-        origin,
         dir,
         progress,
     )
@@ -350,40 +589,138 @@ pub fn resume(dir: &Path, progress: &mut dyn FnMut(Progress)) -> Result<RunOutco
     execute(
         cp.config,
         sim,
-        cp.samples,
+        Resumed {
+            samples: cp.samples,
+            sample_stages: cp.sample_stages,
+            strain_origin: cp.strain_origin,
+            profiles_bytes: Some(cp.profiles_bytes),
+        },
         cp.profile,
         cp.wall_seconds,
-        cp.strain_origin,
         dir,
         progress,
     )
 }
 
-#[allow(clippy::too_many_arguments)]
+/// What a run continues from (nothing for a fresh one).
+#[derive(Default)]
+struct Resumed {
+    samples: Vec<Sample>,
+    sample_stages: Vec<u32>,
+    strain_origin: f64,
+    /// The length `profiles.csv` had at the checkpoint (`None`: a fresh
+    /// file).
+    profiles_bytes: Option<u64>,
+}
+
+/// Sets the walls' drive to that of the stage holding step `step` (a
+/// no-op when it has it already, or without walls).
+fn apply_drive(config: &RunConfig, sim: &mut Simulation, step: u64) -> Result<(), Error> {
+    let Some(seg) = config.schedule().into_iter().find(|s| s.holds(step)) else {
+        return Ok(());
+    };
+    let particles = sim.dynamics().particles().clone();
+    if let Some(walls) = sim.dynamics_mut().walls_mut() {
+        let drive = config.wall_drive(seg.drive, walls, &particles);
+        if walls.drive() != drive {
+            walls.set_drive(drive)?;
+        }
+    }
+    Ok(())
+}
+
+/// Opens `profiles.csv` for appending: a fresh file with its header, or the
+/// file of a resumed run cut back to its length at the checkpoint.
+fn open_profiles(path: &Path, resumed_bytes: Option<u64>) -> Result<u64, Error> {
+    let io = |source| Error::Io {
+        path: path.to_owned(),
+        source,
+    };
+    match resumed_bytes {
+        Some(len) if len > 0 => {
+            let f = std::fs::OpenOptions::new()
+                .write(true)
+                .open(path)
+                .map_err(io)?;
+            f.set_len(len).map_err(io)?;
+            Ok(len)
+        }
+        _ => {
+            let header = format!("{}\n", ProfileFrame::CSV_HEADER);
+            std::fs::write(path, &header).map_err(io)?;
+            Ok(header.len() as u64)
+        }
+    }
+}
+
+fn append(path: &Path, text: &str) -> Result<(), Error> {
+    use std::io::Write;
+    let io = |source| Error::Io {
+        path: path.to_owned(),
+        source,
+    };
+    let mut f = std::fs::OpenOptions::new()
+        .append(true)
+        .open(path)
+        .map_err(io)?;
+    f.write_all(text.as_bytes()).map_err(io)?;
+    f.sync_data().map_err(io)
+}
+
 fn execute(
     config: RunConfig,
     mut sim: Simulation,
-    mut samples: Vec<Sample>,
+    resumed: Resumed,
     mut profile: Option<Profile>,
     wall_before: f64,
-    strain_origin: f64,
     dir: &Path,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<RunOutcome, Error> {
     let clock = Instant::now();
-    let total = config.total_steps();
+    let Resumed {
+        mut samples,
+        mut sample_stages,
+        strain_origin,
+        profiles_bytes,
+    } = resumed;
+    let schedule = config.schedule();
+    let staged = !config.stages.is_empty();
+    let walls = matches!(config.boundary, BoundarySpec::Walls { .. });
+    let total = config.schedule_steps();
     let per_sample = config.steps_per_sample();
     let samples_per_checkpoint =
         ((config.run.checkpoint_every / config.run.sample_every).round() as u64).max(1);
-    let total_strain = total as f64 * config.shear_rate * config.integrator.dt;
-    let ly = sim.dynamics().snapshot().box_lengths.1;
+    let frame_samples = config
+        .run
+        .profile_every
+        .unwrap_or(0.25 * config.run.checkpoint_every)
+        .max(config.run.sample_every)
+        / config.run.sample_every;
+    let frame_steps = per_sample * (frame_samples.round() as u64).max(1);
+    let dt = config.integrator.dt;
+    let total_strain = total as f64 * config.shear_rate * dt;
+    // The first step of the steady-state window: after the transient, or
+    // the last stage's second half.
+    let window_start = if staged {
+        schedule.last().map_or(0, |s| s.half())
+    } else {
+        (config.run.transient / (config.shear_rate * dt)).round() as u64
+    };
+    let profiles_path = dir.join(PROFILES_FILE);
+    let mut profiles_len = match &profile {
+        Some(_) => open_profiles(&profiles_path, profiles_bytes)?,
+        None => 0,
+    };
+    let blocks = config.run.blocks;
     let save = |sim: &Simulation,
                 samples: &[Sample],
+                stages: &[u32],
                 profile: &Option<Profile>,
+                profiles_len: u64,
                 wall: f64|
      -> Result<(), Error> {
         if let Some(p) = profile {
-            write_atomic(&dir.join(PROFILE_FILE), p.to_csv(ly).as_bytes())?;
+            write_atomic(&dir.join(PROFILE_FILE), p.window_csv(blocks).as_bytes())?;
         }
         let cp = Checkpoint {
             config: config.clone(),
@@ -392,6 +729,8 @@ fn execute(
             wall_seconds: wall,
             profile: profile.clone(),
             strain_origin,
+            sample_stages: stages.to_vec(),
+            profiles_bytes: profiles_len,
         };
         write_atomic(
             &dir.join(CHECKPOINT_FILE),
@@ -399,19 +738,41 @@ fn execute(
         )?;
         write_atomic(
             &dir.join(TIMESERIES_FILE),
-            timeseries_csv(samples).as_bytes(),
+            timeseries_csv_with(samples, walls, stages).as_bytes(),
         )
     };
     while sim.dynamics().steps() < total {
-        let chunk = (per_sample * samples_per_checkpoint).min(total - sim.dynamics().steps());
+        let now = sim.dynamics().steps();
+        apply_drive(&config, &mut sim, now + 1)?;
+        let stage = schedule
+            .iter()
+            .find(|s| s.holds(now + 1))
+            .copied()
+            .expect("a step inside the schedule");
+        let chunk = (per_sample * samples_per_checkpoint).min(stage.end - now);
         let transient = config.run.transient;
+        let mut rows = String::new();
         let mut on_sample = |s: &Snapshot<'_>| {
             let mut sample = Sample::from_snapshot(s);
             sample.strain -= strain_origin;
             samples.push(sample);
+            if staged {
+                sample_stages.push(stage.index as u32);
+            }
             let strain = sample.strain;
-            if let Some(p) = profile.as_mut().filter(|_| strain >= transient - 1e-9) {
+            if let Some(p) = profile.as_mut() {
                 p.observe(s);
+                if s.step.is_multiple_of(frame_steps) {
+                    let in_window = if staged {
+                        s.step - frame_steps >= window_start
+                    } else {
+                        strain >= transient - 1e-9
+                            && s.step.saturating_sub(frame_steps) >= window_start
+                    };
+                    if let Some(frame) = p.close_frame(strain, s.time, in_window) {
+                        rows.push_str(&frame.csv_rows());
+                    }
+                }
             }
             progress(Progress {
                 step: s.step,
@@ -420,36 +781,61 @@ fn execute(
                 total_strain,
             });
         };
-        if let Err(e) = sim.advance(chunk, &mut on_sample) {
+        let outcome = sim.advance(chunk, &mut on_sample);
+        if !rows.is_empty() {
+            append(&profiles_path, &rows)?;
+            profiles_len += rows.len() as u64;
+        }
+        if let Err(e) = outcome {
             // Keep what was computed: the time series up to the failure.
             write_atomic(
                 &dir.join(TIMESERIES_FILE),
-                timeseries_csv(&samples).as_bytes(),
+                timeseries_csv_with(&samples, walls, &sample_stages).as_bytes(),
             )?;
             return Err(e);
+        }
+        if let Some(w) = sim.dynamics().snapshot().walls {
+            check_confined(sim.dynamics().particles(), &w)?;
         }
         save(
             &sim,
             &samples,
+            &sample_stages,
             &profile,
+            profiles_len,
             wall_before + clock.elapsed().as_secs_f64(),
         )?;
     }
     let wall = wall_before + clock.elapsed().as_secs_f64();
-    let summary = Summary::from_samples(
-        &config,
-        &samples,
-        sim.dynamics().steps(),
-        sim.dynamics().info(),
-        wall,
-    )
+    let steps = sim.dynamics().steps();
+    let info = sim.dynamics().info();
+    let mut summary = if staged {
+        let window: Vec<&Sample> = samples
+            .iter()
+            .zip(&sample_stages)
+            .enumerate()
+            .filter(|&(k, (_, &st))| {
+                st as usize + 1 == schedule.len() && (k as u64 + 1) * per_sample > window_start
+            })
+            .map(|(_, (s, _))| s)
+            .collect();
+        Summary::from_window(&config, &window, steps, info, wall)
+    } else {
+        Summary::from_samples(&config, &samples, steps, info, wall)
+    }
     .ok_or_else(|| {
         crate::config::ConfigError::out_of_range(
             "run.sample_every",
             config.run.sample_every,
-            "small enough for two samples per block in the window",
+            "small enough for two samples per block in the window (the last stage's second half in a run with stages)",
         )
     })?;
+    let snapshot = sim.dynamics().snapshot();
+    if let (Some(w), Some(ws)) = (snapshot.walls, summary.walls.as_mut()) {
+        ws.l_y = w.l_y();
+    }
+    summary.stages = stage_summaries(&schedule, &samples, &sample_stages, staged);
+    summary.band = profile.as_ref().and_then(|p| p.band(blocks));
     write_atomic(
         &dir.join(SUMMARY_FILE),
         serde_json::to_string_pretty(&summary)
@@ -461,4 +847,69 @@ fn execute(
         summary,
         samples,
     })
+}
+
+/// Checks that every mobile disk is still between the walls' outer faces
+/// (`y_b - t` to `y_t + t`: inside a wall layer at most).
+fn check_confined(p: &Particles, w: &Walls) -> Result<(), Error> {
+    let t = w.bottom();
+    for (i, r) in p.pos.iter().enumerate() {
+        if p.is_mobile(i) && !(r.y > w.bottom() - t && r.y < w.top() + t) {
+            return Err(Error::Format {
+                path: "walls".into(),
+                message: format!(
+                    "disk {i} at y = {:.4} left the channel between the walls ({:.4}, {:.4}): thicker walls (boundary.Walls.thickness) or a smaller dt",
+                    r.y,
+                    w.bottom(),
+                    w.top()
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The stages as they ran: their samples' first and last time and strain,
+/// and their means over their second halves.
+fn stage_summaries(
+    schedule: &[crate::protocol::Segment],
+    samples: &[Sample],
+    stages: &[u32],
+    staged: bool,
+) -> Vec<StageSummary> {
+    if !staged {
+        return Vec::new();
+    }
+    schedule
+        .iter()
+        .filter_map(|seg| {
+            let of: Vec<&Sample> = samples
+                .iter()
+                .zip(stages)
+                .filter(|&(_, &st)| st as usize == seg.index)
+                .map(|(s, _)| s)
+                .collect();
+            let (first, last) = (of.first()?, of.last()?);
+            let half = &of[of.len() / 2..];
+            let mean =
+                |f: fn(&Sample) -> f64| half.iter().map(|s| f(s)).sum::<f64>() / half.len() as f64;
+            let (kind, gammadot, sigma0) = match seg.drive {
+                Drive::Rate(r) => ("rate", Some(r), None),
+                Drive::Stress(s) => ("stress", None, Some(s)),
+            };
+            let walls = first.walls != WallSample::default() || last.walls != WallSample::default();
+            Some(StageSummary {
+                index: seg.index,
+                kind: kind.to_owned(),
+                gammadot,
+                sigma0,
+                start_time: first.time,
+                end_time: last.time,
+                start_strain: first.strain,
+                end_strain: last.strain,
+                gammadot_w: walls.then(|| mean(|s| s.walls.gammadot_w)),
+                sigma: mean(|s| s.sigma),
+            })
+        })
+        .collect()
 }

@@ -1,7 +1,7 @@
 //! The pipeline builder and the running simulation.
 
 use crate::{Error, Packing};
-use rheodisk_boundary::{Boundary, LeesEdwards, Periodic};
+use rheodisk_boundary::{Boundary, LeesEdwards, Periodic, Walls};
 use rheodisk_integrate::fire::{self, FireInfo, FireParams};
 use rheodisk_integrate::{
     IntegrateError, Integrator, OverlapDamping, PairDamping, Particles, Scheme, State, StepInfo,
@@ -34,6 +34,8 @@ pub trait Dynamics: Send {
     fn strain(&self) -> f64;
     /// The disks.
     fn particles(&self) -> &Particles;
+    /// The rough walls, to change their drive (`None` without walls).
+    fn walls_mut(&mut self) -> Option<&mut Walls>;
 }
 
 impl<P, D, B> Dynamics for Integrator<P, D, B>
@@ -85,6 +87,10 @@ where
 
     fn particles(&self) -> &Particles {
         &self.state().particles
+    }
+
+    fn walls_mut(&mut self) -> Option<&mut Walls> {
+        Integrator::walls_mut(self)
     }
 }
 
@@ -139,12 +145,18 @@ impl Simulation {
             steps_per_sample: 100,
             observers: Vec::new(),
             state: None,
+            boundary: AutoBoundary,
         }
     }
 
     /// The dynamics.
     pub fn dynamics(&self) -> &dyn Dynamics {
         self.dynamics.as_ref()
+    }
+
+    /// The dynamics, to change the drive between steps.
+    pub fn dynamics_mut(&mut self) -> &mut dyn Dynamics {
+        self.dynamics.as_mut()
     }
 
     /// Steps between observations.
@@ -203,7 +215,7 @@ impl Simulation {
 /// Composes a [`Simulation`]: packing, potential, damping, boundary,
 /// integration and observers. Validates the whole setup in [`build`](Self::build).
 #[must_use]
-pub struct SimulationBuilder<P, D> {
+pub struct SimulationBuilder<P, D, K = AutoBoundary> {
     packing: Option<Packing>,
     particles: Option<(Particles, (f64, f64))>,
     potential: P,
@@ -220,9 +232,65 @@ pub struct SimulationBuilder<P, D> {
     steps_per_sample: u64,
     observers: Vec<Box<dyn Observer>>,
     state: Option<serde_json::Value>,
+    boundary: K,
 }
 
-impl<P: PairPotential + 'static, D: PairDamping + 'static> SimulationBuilder<P, D> {
+/// The box a builder makes unless given one: Lees-Edwards at
+/// [`SimulationBuilder::shear_rate`], or without a rate a periodic box at
+/// rest.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct AutoBoundary;
+
+/// A box given to [`SimulationBuilder::boundary`].
+#[derive(Debug, Clone, Copy)]
+pub struct GivenBoundary<B>(pub B);
+
+/// How a builder gets its box: [`AutoBoundary`] or [`GivenBoundary`].
+pub trait BoundaryChoice: Sized {
+    /// Builds the simulation of `builder` with this box.
+    fn build<P: PairPotential + 'static, D: PairDamping + 'static>(
+        builder: SimulationBuilder<P, D, Self>,
+    ) -> Result<Simulation, Error>;
+}
+
+impl BoundaryChoice for AutoBoundary {
+    fn build<P: PairPotential + 'static, D: PairDamping + 'static>(
+        b: SimulationBuilder<P, D, Self>,
+    ) -> Result<Simulation, Error> {
+        match b.shear_rate {
+            Some(rate) => {
+                b.finish(move |lx, ly, strain| LeesEdwards::at_strain(lx, ly, rate, strain))
+            }
+            None => b.finish(|lx, ly, _| Periodic::new(lx, ly)),
+        }
+    }
+}
+
+impl<B> BoundaryChoice for GivenBoundary<B>
+where
+    B: Boundary + Serialize + DeserializeOwned + 'static,
+{
+    fn build<P: PairPotential + 'static, D: PairDamping + 'static>(
+        b: SimulationBuilder<P, D, Self>,
+    ) -> Result<Simulation, Error> {
+        let given = b.boundary.0;
+        b.finish(move |lx, ly, _| {
+            if lx.to_bits() != given.lx().to_bits() || ly.to_bits() != given.ly().to_bits() {
+                return Err(rheodisk_boundary::BoundaryError::LengthMismatch {
+                    lx,
+                    ly,
+                    box_lx: given.lx(),
+                    box_ly: given.ly(),
+                });
+            }
+            Ok(given)
+        })
+    }
+}
+
+impl<P: PairPotential + 'static, D: PairDamping + 'static, K: BoundaryChoice>
+    SimulationBuilder<P, D, K>
+{
     /// Start from a random packing.
     pub fn packing(mut self, packing: Packing) -> Self {
         self.packing = Some(packing);
@@ -236,18 +304,30 @@ impl<P: PairPotential + 'static, D: PairDamping + 'static> SimulationBuilder<P, 
     }
 
     /// The pair potential (any type implementing [`PairPotential`]).
-    pub fn potential<Q: PairPotential + 'static>(self, potential: Q) -> SimulationBuilder<Q, D> {
-        let damping = self.damping;
-        self.with(potential, damping)
+    pub fn potential<Q: PairPotential + 'static>(self, potential: Q) -> SimulationBuilder<Q, D, K> {
+        self.with(|_, d, k| (potential, d, k))
     }
 
     /// The pair damping.
-    pub fn damping<E: PairDamping + 'static>(self, damping: E) -> SimulationBuilder<P, E> {
-        let potential = self.potential;
-        self.with(potential, damping)
+    pub fn damping<E: PairDamping + 'static>(self, damping: E) -> SimulationBuilder<P, E, K> {
+        self.with(|p, _, k| (p, damping, k))
     }
 
-    fn with<Q, E>(self, potential: Q, damping: E) -> SimulationBuilder<Q, E> {
+    /// The box, any type implementing [`Boundary`] (rough
+    /// [`Walls`](rheodisk_boundary::Walls), or one written in user code):
+    /// it replaces the Lees-Edwards or periodic box of
+    /// [`shear_rate`](Self::shear_rate). Its lengths must be those of the
+    /// [`particles`](Self::particles) (or the packing); a box with walls
+    /// needs the disks' wall tags ([`Particles::wall`]).
+    pub fn boundary<C>(self, boundary: C) -> SimulationBuilder<P, D, GivenBoundary<C>>
+    where
+        C: Boundary + Serialize + DeserializeOwned + 'static,
+    {
+        self.with(|p, d, _| (p, d, GivenBoundary(boundary)))
+    }
+
+    fn with<Q, E, L>(self, f: impl FnOnce(P, D, K) -> (Q, E, L)) -> SimulationBuilder<Q, E, L> {
+        let (potential, damping, boundary) = f(self.potential, self.damping, self.boundary);
         SimulationBuilder {
             packing: self.packing,
             particles: self.particles,
@@ -265,6 +345,7 @@ impl<P: PairPotential + 'static, D: PairDamping + 'static> SimulationBuilder<P, 
             steps_per_sample: self.steps_per_sample,
             observers: self.observers,
             state: self.state,
+            boundary,
         }
     }
 
@@ -356,12 +437,7 @@ impl<P: PairPotential + 'static, D: PairDamping + 'static> SimulationBuilder<P, 
             )
             .into());
         }
-        match self.shear_rate {
-            Some(rate) => {
-                self.finish(move |lx, ly, strain| LeesEdwards::at_strain(lx, ly, rate, strain))
-            }
-            None => self.finish(|lx, ly, _| Periodic::new(lx, ly)),
-        }
+        K::build(self)
     }
 
     fn finish<B>(

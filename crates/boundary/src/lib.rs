@@ -140,6 +140,18 @@ fn into_edge(mut c: f64, l: f64) -> f64 {
 /// An invalid box or driving parameter.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum BoundaryError {
+    /// A box given for disks in a box of other lengths.
+    #[error("the box is {box_lx} x {box_ly} but the disks are in a box of {lx} x {ly}")]
+    LengthMismatch {
+        /// The disks' box `L_x`.
+        lx: f64,
+        /// The disks' box `L_y`.
+        ly: f64,
+        /// The given box's `L_x`.
+        box_lx: f64,
+        /// The given box's `L_y`.
+        box_ly: f64,
+    },
     /// Box lengths must be finite and positive.
     #[error("box length {axis} = {value}: must be finite and > 0")]
     NonPositiveLength {

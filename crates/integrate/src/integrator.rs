@@ -163,6 +163,9 @@ pub struct Integrator<P, D, B> {
     /// (one pass over the disks less a step, the same bits). Never true
     /// between calls, so the state the caller sees is always whole.
     pending_kick: bool,
+    /// Between rough walls: the indices of the bottom and the top wall's
+    /// disks (in the current order; empty without walls).
+    wall_disks: [Vec<u32>; 2],
 }
 
 impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
@@ -204,6 +207,28 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         if p.correction.len() != n {
             p.correction = vec![Vec2::zeros(); n];
         }
+        let walls = state.boundary.walls().copied();
+        let tagged = p.wall.iter().any(|&w| w != crate::MOBILE);
+        match walls {
+            None if tagged => {
+                return Err(IntegrateError::BadState {
+                    what: "wall disks in a box without walls",
+                });
+            }
+            Some(_) if p.wall.len() != n => {
+                return Err(IntegrateError::BadState {
+                    what: "a box with walls needs a wall tag for every disk",
+                });
+            }
+            Some(_) if scheme == Scheme::PairwiseSplit => {
+                return Err(IntegrateError::BadSetting {
+                    name: "integrator.scheme",
+                    value: f64::NAN,
+                    allowed: "ImplicitDamping or VelocityVerlet between walls (the pairwise split's damping impulses do not enter the force on the walls)",
+                });
+            }
+            _ => {}
+        }
         let mut me = Self {
             potential,
             damping,
@@ -224,9 +249,21 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
             step_limit,
             arch: pulp::Arch::new(),
             pending_kick: false,
+            wall_disks: [Vec::new(), Vec::new()],
         };
+        me.index_walls();
+        if let Some(w) = walls {
+            let p = &mut me.state.particles;
+            for (side, disks) in me.wall_disks.iter().enumerate() {
+                for &i in disks {
+                    p.vel[i as usize] = w.velocity(side);
+                    p.correction[i as usize] = Vec2::zeros();
+                }
+            }
+        }
+        let p = &me.state.particles;
         me.scratch
-            .resize(&me.state.particles.mass, scheme == Scheme::ImplicitDamping);
+            .resize(&p.mass, &p.wall, scheme == Scheme::ImplicitDamping);
         me.per_stripe = (0..me.stripes.count())
             .map(|_| StripeScratch::default())
             .collect();
@@ -297,6 +334,12 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         self.state
     }
 
+    /// The rough walls of the box, to change their drive between steps
+    /// (`None` without walls).
+    pub fn walls_mut(&mut self) -> Option<&mut rheodisk_boundary::Walls> {
+        self.state.boundary.walls_mut()
+    }
+
     /// Timestep.
     pub fn dt(&self) -> f64 {
         self.dt
@@ -354,8 +397,18 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
             );
         }
         self.step_at_build = self.state.step;
-        self.nlist
-            .build(&p.pos, &p.diameter, &self.state.boundary, |d| pot.range(d))?;
+        if p.wall.is_empty() {
+            self.nlist
+                .build(&p.pos, &p.diameter, &self.state.boundary, |d| pot.range(d))?;
+        } else {
+            self.nlist.build_excluding_frozen(
+                &p.pos,
+                &p.diameter,
+                &self.state.boundary,
+                |d| pot.range(d),
+                &p.wall,
+            )?;
+        }
         self.info.rebuilds += 1;
         self.moved_since_build = 0.0;
         self.assign_active();
@@ -448,6 +501,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         // First half-kick, drift and wrap, in peculiar velocities: the
         // lab-frame velocity is constant during the drift, so the peculiar
         // velocity changes by -gammadot (dy) x_hat as y moves by dy = c_y dt.
+        self.move_walls_with_their_drive();
         let mut after = self.state.boundary;
         after.advance(dt);
         let pending = std::mem::take(&mut self.pending_kick);
@@ -510,6 +564,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
             if !solved.finite_check.is_finite() {
                 return Err(self.non_finite());
             }
+            self.end_wall_step(dt);
         } else {
             // Velocity Verlet: damping from the half-step velocities, then
             // the explicit second half-kick. Pairwise split: the
@@ -525,6 +580,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
             if OBSERVE {
                 self.sums = sums;
             }
+            self.end_wall_step(dt);
             if defer && !split {
                 // The next kick-drift pass gives this half-kick; a force
                 // that is not finite shows there as a step that is not.
@@ -539,6 +595,60 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
             }
         }
         Ok(())
+    }
+
+    /// Indexes the wall disks by their tags (after construction and each
+    /// re-sort).
+    fn index_walls(&mut self) {
+        let wall = &self.state.particles.wall;
+        for (side, tag) in [crate::BOTTOM_WALL, crate::TOP_WALL]
+            .into_iter()
+            .enumerate()
+        {
+            let disks = &mut self.wall_disks[side];
+            disks.clear();
+            disks.extend(
+                wall.iter()
+                    .enumerate()
+                    .filter(|&(_, &w)| w == tag)
+                    .map(|(i, _)| i as u32),
+            );
+        }
+    }
+
+    /// Gives the top wall's disks the wall's velocity (the drive may have
+    /// changed it): they drift with it, rigidly, in the kick-drift pass,
+    /// where their zero inverse mass leaves the force out.
+    fn move_walls_with_their_drive(&mut self) {
+        let Some(w) = self.state.boundary.walls() else {
+            return;
+        };
+        let v = w.velocity(1);
+        let vel = &mut self.state.particles.vel;
+        for &i in &self.wall_disks[1] {
+            vel[i as usize] = v;
+        }
+    }
+
+    /// The end of a step between walls: the force of the mobile disks on
+    /// each wall (the sum of `state.force` over its disks: the forces
+    /// between two disks of one wall are not in the list) goes to the walls,
+    /// which advance their drive ([`rheodisk_boundary::Walls::end_step`]).
+    fn end_wall_step(&mut self, dt: f64) {
+        if self.wall_disks[0].is_empty() && self.wall_disks[1].is_empty() {
+            return;
+        }
+        let force = &self.state.force;
+        let total = |disks: &[u32]| {
+            disks
+                .iter()
+                .fold(Vec2::zeros(), |f, &i| f + force[i as usize])
+        };
+        let f = [total(&self.wall_disks[0]), total(&self.wall_disks[1])];
+        if let Some(w) = self.state.boundary.walls_mut() {
+            w.end_step(dt, f);
+        }
+        self.move_walls_with_their_drive();
     }
 
     /// The explicit second half-kick `c += h F / m` with `state.force`,
@@ -626,7 +736,12 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         let stripes = &self.stripes;
         let arch = self.arch;
         let p = &mut self.state.particles;
-        let (force, correction, mass) = (&self.state.force, &p.correction, &p.mass);
+        let (force, correction) = (&self.state.force, &p.correction);
+        let mass = if self.scratch.weight.is_empty() {
+            &p.mass
+        } else {
+            &self.scratch.weight
+        };
         let inv_mass = &self.scratch.inv_mass;
         let dt = self.dt;
         let work = Handout::new(
@@ -740,8 +855,9 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         let p = &mut self.state.particles;
         let sc = &mut self.scratch;
         let total_mass = sc.total_mass;
+        let walls = !sc.weight.is_empty();
         let mut arrays = SolveArrays {
-            mass: &p.mass,
+            mass: if walls { &sc.weight } else { &p.mass },
             inv_mass: &sc.inv_mass,
             vel: &mut p.vel,
             force: &mut self.state.force,
@@ -799,7 +915,12 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
                 )]
             });
         }
-        let shift = sum_r / total_mass;
+        // Between walls the walls take up momentum: no fix.
+        let shift = if walls {
+            Vec2::zeros()
+        } else {
+            sum_r / total_mass
+        };
         let [finite] = arrays.phase(team, stripes, per_stripe, &|st| {
             [arch.dispatch(
                 #[inline(always)]
@@ -844,6 +965,14 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         }
         gather(order, &mut p.diameter, scalars);
         gather(order, &mut p.mass, scalars);
+        if !p.wall.is_empty() {
+            for (x, &k) in scalars.iter_mut().zip(order) {
+                *x = f64::from(p.wall[k as usize]);
+            }
+            for (w, &x) in p.wall.iter_mut().zip(scalars.iter()) {
+                *w = x as u8;
+            }
+        }
         // Through f64 (exact for any u32).
         for (x, &k) in scalars.iter_mut().zip(order) {
             *x = f64::from(p.id[k as usize]);
@@ -852,7 +981,8 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
             *id = x as u32;
         }
         self.scratch
-            .resize(&p.mass, self.scheme == Scheme::ImplicitDamping);
+            .resize(&p.mass, &p.wall, self.scheme == Scheme::ImplicitDamping);
+        self.index_walls();
         self.rebuild()
     }
 
@@ -873,6 +1003,8 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         if OBSERVE {
             self.sums = sums;
         }
+        // The walls record the force; a zero step leaves their drive be.
+        self.end_wall_step(0.0);
     }
 
     /// The error for a state that has turned non-finite: the first

@@ -112,16 +112,23 @@ pub(crate) struct Scratch {
     pub delta: Vec<Vec2>,
     pub p: Vec<Vec2>,
     pub q: Vec<Vec2>,
-    /// `1 / m_i`.
+    /// `1 / m_i`; 0 for the frozen disks of a wall, which the forces do
+    /// not move.
     pub inv_mass: Vec<f64>,
+    /// Between walls: `m_i` of the mobile disks and 0 for the wall disks,
+    /// the weights of the solve's norms and the predictor's norm (so that
+    /// the solve acts on the mobile disks alone). Empty without walls,
+    /// where the weights are the masses themselves.
+    pub weight: Vec<f64>,
     /// `sum m_i`.
     pub total_mass: f64,
 }
 
 impl Scratch {
-    /// Sizes the buffers for the disks of `mass`; the solve's only when
-    /// `solve`.
-    pub fn resize(&mut self, mass: &[f64], solve: bool) {
+    /// Sizes the buffers for the disks of `mass` (with the wall tags `wall`
+    /// of [`crate::Particles::wall`], empty without walls); the solve's only
+    /// when `solve`.
+    pub fn resize(&mut self, mass: &[f64], wall: &[u8], solve: bool) {
         let n = mass.len();
         self.acc.resize(n, Vec2::zeros());
         for v in [&mut self.delta, &mut self.p, &mut self.q] {
@@ -129,6 +136,16 @@ impl Scratch {
         }
         self.inv_mass.clear();
         self.inv_mass.extend(mass.iter().map(|m| 1.0 / m));
+        self.weight.clear();
+        if !wall.is_empty() {
+            self.weight.extend_from_slice(mass);
+            for ((w, im), &tag) in self.weight.iter_mut().zip(&mut self.inv_mass).zip(wall) {
+                if tag != crate::MOBILE {
+                    *w = 0.0;
+                    *im = 0.0;
+                }
+            }
+        }
         let mut total = Lanes::default();
         for_lanes(n, |i, l| total.0[l] += mass[i]);
         self.total_mass = total.total();

@@ -278,6 +278,36 @@ impl NeighbourList {
         boundary: &B,
         cutoff: impl Fn(f64) -> f64,
     ) -> Result<(), NeighbourError> {
+        self.build_where(positions, diameters, boundary, cutoff, |_, _| true)
+    }
+
+    /// [`build`](Self::build) without the pairs of two frozen particles
+    /// (`frozen[i] != 0`, as the disks of a rough wall, which never move
+    /// relative to each other): their forces would cancel within the wall
+    /// and add only cost, energy and contacts that are not the packing's.
+    pub fn build_excluding_frozen<B: Boundary>(
+        &mut self,
+        positions: &[Vec2],
+        diameters: &[f64],
+        boundary: &B,
+        cutoff: impl Fn(f64) -> f64,
+        frozen: &[u8],
+    ) -> Result<(), NeighbourError> {
+        assert_eq!(frozen.len(), positions.len(), "one tag per particle");
+        self.build_where(positions, diameters, boundary, cutoff, |i, j| {
+            (frozen[i] == 0) | (frozen[j] == 0)
+        })
+    }
+
+    /// The build, keeping only the pairs that `keep` accepts.
+    fn build_where<B: Boundary>(
+        &mut self,
+        positions: &[Vec2],
+        diameters: &[f64],
+        boundary: &B,
+        cutoff: impl Fn(f64) -> f64,
+        keep: impl Fn(usize, usize) -> bool,
+    ) -> Result<(), NeighbourError> {
         self.check_box(boundary)?;
         let n = positions.len();
         let rl = self.list_range();
@@ -289,10 +319,11 @@ impl NeighbourList {
         let accept = |i: usize, j: usize| {
             let d_ij = 0.5 * (diameters[i] + diameters[j]);
             let r = cutoff(d_ij) + skin;
-            boundary
+            (boundary
                 .min_image(positions[i] - positions[j])
                 .norm_squared()
-                < r * r
+                < r * r)
+                & keep(i, j)
         };
         if let Some(grid) = Grid::new(boundary, rl) {
             self.bin(positions, &grid);
@@ -676,6 +707,26 @@ mod tests {
 
     /// The cell path against all pairs with the same minimum image, at
     /// strains on both sides of the offset wrap; lists sorted, `j > i`.
+    #[test]
+    fn frozen_pairs_are_left_out_and_no_other() {
+        let (lx, ly) = (14.0, 12.0);
+        let pos = random_positions(300, lx, ly, 9);
+        let diam = vec![1.0; 300];
+        let frozen: Vec<u8> = (0..300).map(|i| u8::from(pos[i].y < 3.0)).collect();
+        let b = LeesEdwards::at_strain(lx, ly, 0.0, 0.0).unwrap();
+        let mut all = NeighbourList::new(1.0, 0.35).unwrap();
+        all.build(&pos, &diam, &b, |d| d).unwrap();
+        let mut some = NeighbourList::new(1.0, 0.35).unwrap();
+        some.build_excluding_frozen(&pos, &diam, &b, |d| d, &frozen)
+            .unwrap();
+        let want: Vec<(usize, usize)> = all
+            .pairs()
+            .filter(|&(i, j)| frozen[i] == 0 || frozen[j] == 0)
+            .collect();
+        assert!(want.len() < all.len(), "the test needs frozen pairs");
+        assert_eq!(some.pairs().collect::<Vec<_>>(), want);
+    }
+
     #[test]
     fn cell_path_equals_all_pairs() {
         let (lx, ly) = (14.0, 12.0);

@@ -1,5 +1,6 @@
 //! Observers of a sheared packing: stress split into its parts, pressure,
-//! coordination, energies and dissipated power; schedules; block averages.
+//! coordination, energies and dissipated power; local profiles across `y`,
+//! frame by frame, with a shear-band measure; block averages.
 //!
 //! Observers read a [`Snapshot`] and never change the simulation. The pair
 //! sums they need (virials, energy, dissipation, contact counts) are gathered
@@ -9,11 +10,13 @@
 #![warn(missing_docs)]
 
 mod average;
+mod band;
 mod profile;
 mod sample;
 
 pub use average::{Estimate, block_average};
-pub use profile::{Profile, Slab};
+pub use band::{Band, FrameBand, RATIO_FLOOR, SLOW_THRESHOLD, SlowRun};
+pub use profile::{Profile, ProfileFrame, SlabEstimate, SlabValues};
 pub use sample::{Sample, Thermo, WallSample};
 
 use rheodisk_boundary::Walls;
