@@ -17,7 +17,7 @@ use crate::{BoundaryChoice, Error, Simulation, SimulationBuilder};
 use rheodisk_boundary::{Boundary, Periodic, WallDrive, Walls};
 use rheodisk_integrate::fire;
 use rheodisk_integrate::{
-    FullRangeDamping, NoDamping, OverlapDamping, Particles, StepInfo, TOP_WALL,
+    FullRangeDamping, MOBILE, NoDamping, OverlapDamping, Particles, StepInfo, TOP_WALL,
 };
 use rheodisk_observe::{
     Band, Estimate, Observer, Profile, ProfileFrame, Sample, Snapshot, WallSample, block_average,
@@ -132,6 +132,20 @@ impl RunConfig {
         )?;
         let first = self.schedule()[0].drive;
         walls.set_drive(self.wall_drive(first, &walls, &particles))?;
+        let mut particles = particles;
+        if let Drive::Rate(rate) = first {
+            // Start from the steady profile of uniform shear rather than at
+            // rest: the flow need not wait for momentum to diffuse in from
+            // the wall.
+            let (bottom, top) = (walls.bottom(), walls.top());
+            for (i, (r, v)) in particles.pos.iter().zip(&mut particles.vel).enumerate() {
+                v.x = match particles.wall[i] {
+                    MOBILE => rate * (r.y - bottom),
+                    TOP_WALL => rate * (top - bottom),
+                    _ => 0.0,
+                };
+            }
+        }
         Ok((particles, walls))
     }
 

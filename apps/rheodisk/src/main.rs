@@ -48,7 +48,7 @@ enum Command {
     Sweep(sweep::SweepArgs),
     /// Run some state points of a campaign folder (what row's workflow calls).
     SweepPoint(sweep::SweepPointArgs),
-    /// Draw the study's figures (PNG, SVG) and fits.json from a campaign table.
+    /// Draw the study's figures (PNG, SVG): 1-4 from a campaign table, 5 from a run folder, S1 from --stress runs.
     Figures(figures::FiguresArgs),
     /// Fit a rheology model to a flow curve (CSV, summary.json files, run folders or a campaign table).
     Fit(fit::FitArgs),

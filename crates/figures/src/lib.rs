@@ -10,9 +10,13 @@
 //! | `fig3c_z0_vs_phi` | `z_0` against `phi` per `u`, with `z_0 - 4 = zeta_0 (phi - phi_J)^(1/2)` fitted to `u = 0` |
 //! | `fig4a_yield_stress_collapse` | Eq. 2: `sigma_y / dphi^alpha` against `u^(1/2) dz^(3/2) / dphi^alpha` |
 //! | `fig4b_connectivity_collapse` | `z_0 - z` against `gammadot tau_a`, `tau_a = c_a / u` |
+//! | `fig5_shear_band` | from one run folder ([`band`]): the local shear rate over the reference rate, `z(y)` with the global `z` and `z_iso = 4`, and `v_x(y)`, against `y` |
+//! | `fig5_space_time` | from one run folder's `profiles.csv`: local shear rate over the reference rate, colour against strain and `y` (PNG; SVG too up to [`band::SVG_MAX_CELLS`] cells) |
+//! | `figS1_stress_control` | from stress-controlled run folders ([`stress`]): `gammadot_w` against the time since the stress was imposed, one curve per `sigma_0`, beside the flow curve with each `sigma_0` |
 //!
-//! Each is written as PNG and SVG; the fitted parameters of every figure go
-//! to `fits.json`. A figure without the data it needs is skipped with a
+//! Each is written as PNG and SVG; the fitted parameters of figures 1-4 go
+//! to `fits.json`, the numbers behind figures 5 and S1 to [`band::BAND_FILE`]
+//! and [`stress::STRESS_FILE`]. A figure without the data it needs is skipped with a
 //! one-line reason. The yield stress of a curve is its stress at the lowest
 //! rate when the curve has a plateau there (local slope below
 //! [`analysis::YIELD_SLOPE`]), else 0; `z_0` is `z` at the lowest rate.
@@ -20,7 +24,10 @@
 #![warn(missing_docs)]
 
 pub mod analysis;
+pub mod band;
 pub mod plot;
+pub mod runs;
+pub mod stress;
 
 use analysis::{Curve, CurveFits, Curves, FitSummary, LowRate, fit_flow_curve, low_rate};
 use plot::{Line, Plot, Series, Stroke};
@@ -62,6 +69,54 @@ pub enum FigureError {
         /// Cause.
         source: std::io::Error,
     },
+    /// An input file or folder is missing, or lacks what a figure needs.
+    #[error("{path}: needs {needed}")]
+    Missing {
+        /// File or folder concerned.
+        path: PathBuf,
+        /// What it lacks.
+        needed: String,
+    },
+    /// A CSV file lacks a column.
+    #[error("{path}: no column `{column}`")]
+    MissingColumn {
+        /// File concerned.
+        path: PathBuf,
+        /// The column.
+        column: String,
+    },
+    /// A CSV row has the wrong number of fields.
+    #[error("{path}, line {line}: {fields} fields, the header has {expected}")]
+    BadRow {
+        /// File concerned.
+        path: PathBuf,
+        /// Line number, 1-based.
+        line: usize,
+        /// Fields found.
+        fields: usize,
+        /// Fields in the header.
+        expected: usize,
+    },
+    /// A CSV field is not a number.
+    #[error("{path}, line {line}, column `{column}`: `{text}` is not a number")]
+    BadNumber {
+        /// File concerned.
+        path: PathBuf,
+        /// Line number, 1-based.
+        line: usize,
+        /// The column.
+        column: String,
+        /// The field.
+        text: String,
+    },
+    /// A JSON file does not parse.
+    #[error("{path}: {source}")]
+    Json {
+        /// File concerned.
+        path: PathBuf,
+        /// Cause.
+        source: serde_json::Error,
+    },
     /// Drawing a figure failed.
     #[error("drawing {path}: {message}")]
     Draw {
@@ -75,7 +130,7 @@ pub enum FigureError {
 /// A figure that was drawn.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Drawn {
-    /// Its stem (one of [`FIGURES`]).
+    /// Its stem (one of [`FIGURES`], [`band::FIGURES`], [`stress::FIGURES`]).
     pub name: &'static str,
     /// What it shows, in one line.
     pub title: String,
@@ -92,14 +147,16 @@ pub struct Skipped {
     pub reason: String,
 }
 
-/// What [`draw_figures`] did.
+/// What [`draw_figures`], [`band::draw_band_figures`] or
+/// [`stress::draw_stress_control`] did.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Report {
     /// Figures drawn.
     pub drawn: Vec<Drawn>,
     /// Figures skipped.
     pub skipped: Vec<Skipped>,
-    /// The fits file.
+    /// The JSON file beside the figures with the numbers drawn (the fits
+    /// for figures 1-4).
     pub fits: PathBuf,
     /// Notes on the data used (system size, points left out).
     pub notes: Vec<String>,
@@ -170,18 +227,23 @@ pub fn draw_figures(rows: &[TableRow], out: &Path) -> Result<Report, FigureError
             }
         }
     }
-    let path = out.join(FITS_FILE);
-    let text = serde_json::to_string_pretty(&Value::Object(fits)).expect("serialises") + "\n";
-    std::fs::write(&path, text).map_err(|source| FigureError::Io {
-        path: path.clone(),
-        source,
-    })?;
+    let path = write_json(&out.join(FITS_FILE), &Value::Object(fits))?;
     Ok(Report {
         drawn,
         skipped,
         fits: path,
         notes,
     })
+}
+
+/// Writes `value` as pretty JSON to `path` and returns the path.
+pub(crate) fn write_json(path: &Path, value: &Value) -> Result<PathBuf, FigureError> {
+    let text = serde_json::to_string_pretty(value).expect("serialises") + "\n";
+    std::fs::write(path, text).map_err(|source| FigureError::Io {
+        path: path.to_owned(),
+        source,
+    })?;
+    Ok(path.to_owned())
 }
 
 /// A number for labels: `0`, `0.82`, `2e-4`.

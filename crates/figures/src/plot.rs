@@ -4,6 +4,7 @@
 use crate::FigureError;
 use plotters::coord::Shift;
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
+use plotters::element::ComposedElement;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::Once;
@@ -105,6 +106,15 @@ impl Plot {
                 }
             }
         }
+        if xs.is_empty() {
+            // Lines only: they set both ranges.
+            for l in &self.lines {
+                for &(x, y) in &l.points {
+                    xs.push(x);
+                    ys.push(y);
+                }
+            }
+        }
         let (data_xmin, data_xmax) = span(&xs, self.x_log)?;
         // Lines count only within the data's x range (a fit may run to
         // extreme values outside it).
@@ -203,16 +213,30 @@ fn pad((lo, hi): (f64, f64), log: bool) -> (f64, f64) {
     }
 }
 
-/// Renders `plot` to `stem.png` and `stem.svg`; returns the files.
-pub fn render(plot: &Plot, stem: &Path) -> Result<Vec<PathBuf>, FigureError> {
+/// Something that paints itself on a drawing area of any backend.
+pub trait Paint {
+    /// Paints on `root` (which it may fill); plotters' messages as errors.
+    fn paint<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String>;
+}
+
+/// Which files [`render_paint`] writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Formats {
+    /// `stem.png` and `stem.svg`.
+    PngSvg,
+    /// `stem.png` only.
+    Png,
+}
+
+/// Paints `what` into `stem.png` (and `stem.svg`) of `size` pixels; returns
+/// the files.
+pub fn render_paint(
+    what: &impl Paint,
+    stem: &Path,
+    size: (u32, u32),
+    formats: Formats,
+) -> Result<Vec<PathBuf>, FigureError> {
     register_font();
-    let ((x0, x1), (y0, y1)) = plot.ranges().ok_or_else(|| FigureError::Draw {
-        path: stem.to_owned(),
-        message: "nothing to draw".into(),
-    })?;
-    let png = stem.with_extension("png");
-    let svg = stem.with_extension("svg");
-    let size = (900, 640);
     let err = |path: &Path| {
         let path = path.to_owned();
         move |e: String| FigureError::Draw {
@@ -220,17 +244,89 @@ pub fn render(plot: &Plot, stem: &Path) -> Result<Vec<PathBuf>, FigureError> {
             message: e,
         }
     };
+    let png = stem.with_extension("png");
     {
         let root = BitMapBackend::new(&png, size).into_drawing_area();
-        dispatch(&root, plot, (x0, x1), (y0, y1)).map_err(err(&png))?;
+        what.paint(&root).map_err(err(&png))?;
         root.present().map_err(|e| err(&png)(e.to_string()))?;
     }
+    if formats == Formats::Png {
+        return Ok(vec![png]);
+    }
+    let svg = stem.with_extension("svg");
     {
         let root = SVGBackend::new(&svg, size).into_drawing_area();
-        dispatch(&root, plot, (x0, x1), (y0, y1)).map_err(err(&svg))?;
+        what.paint(&root).map_err(err(&svg))?;
         root.present().map_err(|e| err(&svg)(e.to_string()))?;
     }
     Ok(vec![png, svg])
+}
+
+/// A plot with its axis ranges worked out.
+struct Ranged<'a> {
+    plot: &'a Plot,
+    x: (f64, f64),
+    y: (f64, f64),
+}
+
+impl<'a> Ranged<'a> {
+    fn new(plot: &'a Plot, stem: &Path) -> Result<Ranged<'a>, FigureError> {
+        let (x, y) = plot.ranges().ok_or_else(|| FigureError::Draw {
+            path: stem.to_owned(),
+            message: format!("nothing to draw in \"{}\"", plot.title),
+        })?;
+        Ok(Ranged { plot, x, y })
+    }
+}
+
+impl Paint for Ranged<'_> {
+    fn paint<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        dispatch(root, self.plot, self.x, self.y)
+    }
+}
+
+/// Renders `plot` to `stem.png` and `stem.svg`; returns the files.
+pub fn render(plot: &Plot, stem: &Path) -> Result<Vec<PathBuf>, FigureError> {
+    render_paint(&Ranged::new(plot, stem)?, stem, (900, 640), Formats::PngSvg)
+}
+
+/// Panels side by side under one title.
+struct Panels<'a> {
+    title: &'a str,
+    panels: Vec<Ranged<'a>>,
+}
+
+impl Paint for Panels<'_> {
+    fn paint<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let area = root
+            .titled(self.title, (FONT, 26))
+            .map_err(|e| e.to_string())?;
+        for (cell, p) in area
+            .split_evenly((1, self.panels.len()))
+            .iter()
+            .zip(&self.panels)
+        {
+            p.paint(cell)?;
+        }
+        Ok(())
+    }
+}
+
+/// Renders `panels` side by side (each `panel_size` pixels, plus a title
+/// line) to `stem.png` and `stem.svg`; returns the files.
+pub fn render_panels(
+    title: &str,
+    panels: &[Plot],
+    panel_size: (u32, u32),
+    stem: &Path,
+) -> Result<Vec<PathBuf>, FigureError> {
+    let panels = panels
+        .iter()
+        .map(|p| Ranged::new(p, stem))
+        .collect::<Result<Vec<_>, _>>()?;
+    let size = (panel_size.0 * panels.len() as u32, panel_size.1 + 40);
+    render_paint(&Panels { title, panels }, stem, size, Formats::PngSvg)
 }
 
 fn dispatch<DB: DrawingBackend>(
@@ -356,14 +452,12 @@ where
                     }),
             )
             .map_err(e)?;
+        let shape = Shape::of(s.color);
         chart
-            .draw_series(
-                pts.iter()
-                    .map(|&(x, y, _)| Circle::new((x, y), 4, c.filled())),
-            )
+            .draw_series(pts.iter().map(|&(x, y, _)| marker((x, y), shape, c)))
             .map_err(e)?
             .label(s.label.as_str())
-            .legend(move |(x, y)| Circle::new((x + 10, y), 4, c.filled()));
+            .legend(move |(x, y)| marker((x + 10, y), shape, c));
     }
     chart
         .configure_series_labels()
@@ -376,8 +470,74 @@ where
     Ok(())
 }
 
+/// Marker shapes, in order: a series' shape follows its colour index, so
+/// that series differ in shape as well as colour.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Shape {
+    /// Filled circle.
+    Circle,
+    /// Filled square.
+    Square,
+    /// Filled triangle, point up.
+    TriangleUp,
+    /// Filled diamond.
+    Diamond,
+    /// Filled triangle, point down.
+    TriangleDown,
+}
+
+impl Shape {
+    /// The shapes in order.
+    pub const ALL: [Shape; 5] = [
+        Shape::Circle,
+        Shape::Square,
+        Shape::TriangleUp,
+        Shape::Diamond,
+        Shape::TriangleDown,
+    ];
+
+    /// The shape of the series of colour index `color`.
+    pub fn of(color: usize) -> Shape {
+        Shape::ALL[color % Shape::ALL.len()]
+    }
+}
+
+impl Shape {
+    /// The outline, in pixels around the marker's point (about 10 across).
+    fn vertices(self) -> Vec<(i32, i32)> {
+        match self {
+            Shape::Circle => (0..16)
+                .map(|k| {
+                    let a = std::f64::consts::TAU * f64::from(k) / 16.0;
+                    (
+                        (4.5 * a.cos()).round() as i32,
+                        (4.5 * a.sin()).round() as i32,
+                    )
+                })
+                .collect(),
+            Shape::Square => vec![(-4, -4), (4, -4), (4, 4), (-4, 4)],
+            Shape::TriangleUp => vec![(0, -6), (5, 4), (-5, 4)],
+            Shape::Diamond => vec![(0, -6), (5, 0), (0, 6), (-5, 0)],
+            Shape::TriangleDown => vec![(0, 6), (5, -4), (-5, -4)],
+        }
+    }
+}
+
+/// A filled marker with its outline.
+pub type Marker<C, DB> = ComposedElement<C, DB, Polygon<(i32, i32)>, PathElement<(i32, i32)>>;
+
+/// A marker of `shape` in `color` at `at`.
+pub fn marker<C, DB: DrawingBackend>(at: C, shape: Shape, color: RGBColor) -> Marker<C, DB> {
+    let v = shape.vertices();
+    let mut outline = v.clone();
+    outline.push(v[0]);
+    EmptyElement::at(at)
+        + Polygon::new(v, color.filled())
+        + PathElement::new(outline, color.stroke_width(1))
+}
+
 /// Tick labels: plain for moderate numbers, `1e-5` style otherwise.
-fn tick(v: f64) -> String {
+pub(crate) fn tick(v: f64) -> String {
     let a = v.abs();
     if v == 0.0 {
         "0".into()
