@@ -384,3 +384,38 @@ mod confinement {
         }
     }
 }
+
+#[test]
+fn a_run_started_from_another_folder_continues_its_final_state() {
+    let (prep, next) = (TempDir::new("prep"), TempDir::new("next"));
+    let cfg = walls(300, 0.84, 2e-4, vec![rate(2e-2, 1.0)]);
+    let first = run::start(&cfg, &prep.0, &mut |_| {}).unwrap();
+    let mut cont = walls(300, 0.84, 2e-4, vec![stress(1e-3, 100.0)]);
+    cont.start = Some(prep.0.display().to_string());
+    let second = run::start(&cont, &next.0, &mut |_| {}).unwrap();
+    // The stress stage starts from the prepared flow: the wall keeps its
+    // velocity, the time and the strain start again at zero.
+    let (a, b) = (first.samples.last().unwrap(), &second.samples[0]);
+    assert_eq!(a.walls.gammadot_w.to_bits(), 2e-2_f64.to_bits());
+    assert!(
+        (b.walls.gammadot_w - 2e-2).abs() < 2e-3,
+        "the stress stage began at gammadot_w = {}",
+        b.walls.gammadot_w
+    );
+    assert!(b.time < 1.1 && b.strain.abs() < 0.05, "{b:?}");
+    let written = std::fs::read_to_string(next.0.join(run::CONFIG_FILE)).unwrap();
+    assert!(
+        written.contains("start: Some("),
+        "config.ron records the start"
+    );
+    // A folder without a checkpoint is refused with its path.
+    let mut bad = cont.clone();
+    bad.start = Some(next.0.join("nothing").display().to_string());
+    let err = run::start(&bad, &next.0.join("bad"), &mut |_| {})
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("nothing") && err.contains("checkpoint"),
+        "{err}"
+    );
+}

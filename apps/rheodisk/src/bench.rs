@@ -51,6 +51,19 @@ pub struct BenchArgs {
     /// Seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// The box: lees-edwards, or walls (rough walls 2 d_s thick cut from
+    /// the relaxed packing, the top one at v_w = gammadot l_y; the cost is
+    /// per disk, wall disks included).
+    #[arg(long, default_value = "lees-edwards")]
+    boundary: String,
+    /// Observe every this many steps (the pair sums of a sample; default:
+    /// never).
+    #[arg(long)]
+    sample_steps: Option<u64>,
+    /// With --sample-steps: a local profile of this many slabs observes
+    /// every sample, as `run.profile_slabs` does.
+    #[arg(long)]
+    profile_slabs: Option<usize>,
 }
 
 pub fn run(a: &BenchArgs) -> Result<()> {
@@ -78,24 +91,7 @@ fn measure(a: &BenchArgs, threads: usize) -> Result<()> {
             a.repeat
         );
     }
-    let mut sim = Simulation::builder()
-        .packing(Packing::bidisperse(a.n, 1.4).phi(a.phi).seed(a.seed))
-        .potential(HarmonicAttractive::new(a.u)?)
-        .damping(OverlapDamping { b: 2.0 })
-        .shear_rate(a.gammadot)
-        .dt(a.dt)
-        .scheme(scheme)
-        .skin(a.skin)
-        .active_skin(a.active_skin)
-        .solve_tolerance(a.solve_tolerance)
-        .threads(threads)
-        .relax(Some(rheodisk::FireParams {
-            force_tolerance: 1e-4,
-            max_steps: 2000,
-            dt: 0.05,
-        }))
-        .sample_every_steps(u64::MAX)
-        .build()?;
+    let mut sim = build(a, scheme, threads)?;
     sim.advance(a.warmup, &mut |_| {})?;
     let before = sim.dynamics().info();
     let mut times = Vec::with_capacity(a.repeat as usize);
@@ -123,8 +119,9 @@ fn measure(a: &BenchArgs, threads: usize) -> Result<()> {
         String::new()
     };
     println!(
-        "rheodisk bench: N={} phi={} u={} gammadot={} dt={} scheme={} skin={} active_skin={} solve_tolerance={} threads={} steps={}: {:.1} ns/atom-step ({:.3e} ns/atom per unit strain){}, {:.0} steps/s, {:.2} rebuilds/1000 steps, {:.2} refreshes/1000 steps, {:.2} active pairs/particle, {:.2} solver iterations/step, {} of {} refreshes split among threads, peak RSS {} ({:.0} B/particle), {}",
+        "rheodisk bench: N={} boundary={} phi={} u={} gammadot={} dt={} scheme={} skin={} active_skin={} solve_tolerance={} threads={} steps={}: {:.1} ns/atom-step ({:.3e} ns/atom per unit strain){}, {:.0} steps/s, {:.2} rebuilds/1000 steps, {:.2} refreshes/1000 steps, {:.2} active pairs/particle, {:.2} solver iterations/step, {} of {} refreshes split among threads, peak RSS {} ({:.0} B/particle), {}",
         a.n,
+        a.boundary,
         a.phi,
         a.u,
         a.gammadot,
@@ -156,6 +153,73 @@ fn measure(a: &BenchArgs, threads: usize) -> Result<()> {
         machine()
     );
     Ok(())
+}
+
+/// The benchmarked simulation: the packing relaxed with FIRE, under
+/// Lees-Edwards or between rough walls.
+fn build(a: &BenchArgs, scheme: Scheme, threads: usize) -> Result<Simulation> {
+    let packing = Packing::bidisperse(a.n, 1.4).phi(a.phi).seed(a.seed);
+    let potential = HarmonicAttractive::new(a.u)?;
+    let relax = rheodisk::FireParams {
+        force_tolerance: 1e-4,
+        max_steps: 2000,
+        dt: 0.05,
+    };
+    let mut b = Simulation::builder()
+        .potential(potential)
+        .damping(OverlapDamping { b: 2.0 })
+        .dt(a.dt)
+        .scheme(scheme)
+        .skin(a.skin)
+        .active_skin(a.active_skin)
+        .solve_tolerance(a.solve_tolerance)
+        .threads(threads)
+        .sample_every_steps(a.sample_steps.unwrap_or(u64::MAX));
+    if let Some(slabs) = a.profile_slabs {
+        if a.sample_steps.is_none() {
+            anyhow::bail!("--profile-slabs {slabs} needs --sample-steps (how often it observes)");
+        }
+        if slabs < 2 {
+            anyhow::bail!("--profile-slabs {slabs}: at least 2");
+        }
+        b = b.observe(rheodisk::observe::Profile::new(slabs));
+    }
+    Ok(match a.boundary.as_str() {
+        "lees-edwards" => b
+            .packing(packing)
+            .shear_rate(a.gammadot)
+            .relax(Some(relax))
+            .build()?,
+        "walls" => {
+            let mut p = packing.generate();
+            let (lx, h) = packing.box_lengths();
+            rheodisk::integrate::fire::minimise(
+                &mut p,
+                &rheodisk::Periodic::new(lx, h)?,
+                &potential,
+                relax,
+            )?;
+            let range = rheodisk::PairPotential::range(&potential, 1.4);
+            let (p, walls) = rheodisk::walls::cut_channel(
+                p,
+                (lx, h),
+                2.0_f64.max(range),
+                range,
+                range + a.skin + 1.0,
+                rheodisk::WallDrive::Rate(a.gammadot),
+            )?;
+            b.particles(
+                p,
+                (
+                    rheodisk::Boundary::lx(&walls),
+                    rheodisk::Boundary::ly(&walls),
+                ),
+            )
+            .boundary(walls)
+            .build()?
+        }
+        other => anyhow::bail!("--boundary {other}: allowed are lees-edwards, walls"),
+    })
 }
 
 /// Peak resident set size in bytes (Linux `VmHWM`).

@@ -7,6 +7,8 @@
 //! range) and `z_contact, z_contact_err` (overlaps); `strain_start,
 //! strain_end` (the averaging window, strain measured from the start of the
 //! point's run); `energy_balance` (power in over power dissipated);
+//! `slow_fraction, slow_fraction_err, rate_ratio` (the band measure of
+//! points run with `run.profile_slabs`, empty for the others);
 //! `wall_seconds`; `started_from` (`packing`, or the id of the point whose
 //! final state the run started from); `steps`; `id` (the point's directory).
 
@@ -61,6 +63,19 @@ pub struct TableRow {
     pub strain_end: f64,
     /// `power_in / dissipation` over the window.
     pub energy_balance: f64,
+    /// Band measure (points with `run.profile_slabs`; empty otherwise,
+    /// which pandas reads as NaN): the mean fraction of the height whose
+    /// local rate is below a tenth of the imposed one, frame by frame (see
+    /// `rheodisk_observe::Band`).
+    #[serde(default)]
+    pub slow_fraction: Option<f64>,
+    /// Its block-average standard error.
+    #[serde(default)]
+    pub slow_fraction_err: Option<f64>,
+    /// Band measure: the ratio of the fastest to the slowest (smoothed)
+    /// slab rate, frame by frame; about 1 for homogeneous flow.
+    #[serde(default)]
+    pub rate_ratio: Option<f64>,
     /// Wall time of the point's run, seconds.
     pub wall_seconds: f64,
     /// `packing`, or the id of the point it started from.
@@ -94,6 +109,9 @@ impl TableRow {
             strain_start: s.window[0],
             strain_end: s.window[1],
             energy_balance: s.energy_balance,
+            slow_fraction: s.band.map(|b| b.slow_fraction.mean),
+            slow_fraction_err: s.band.map(|b| b.slow_fraction.err),
+            rate_ratio: s.band.map(|b| b.rate_ratio.mean),
             wall_seconds: s.wall_seconds,
             started_from: point.started_from(),
             steps: s.steps,
@@ -116,7 +134,7 @@ pub fn to_csv(rows: &[TableRow]) -> String {
 }
 
 /// Column names, in order.
-pub const COLUMNS: [&str; 23] = [
+pub const COLUMNS: [&str; 26] = [
     "phi",
     "u",
     "gammadot",
@@ -136,6 +154,9 @@ pub const COLUMNS: [&str; 23] = [
     "strain_start",
     "strain_end",
     "energy_balance",
+    "slow_fraction",
+    "slow_fraction_err",
+    "rate_ratio",
     "wall_seconds",
     "started_from",
     "steps",
