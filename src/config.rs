@@ -278,6 +278,8 @@ impl ConfigError {
 impl RunConfig {
     /// Parses a RON run file (without validating it).
     pub fn from_ron(text: &str) -> Result<Self, ConfigError> {
+        // A UTF-8 byte-order mark (some editors write one) is not RON.
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         ron::from_str(text).map_err(|e| ConfigError::Parse {
             message: e.to_string(),
         })
@@ -317,11 +319,34 @@ impl RunConfig {
         steps_for(self.run.sample_every, self.shear_rate, self.integrator.dt)
     }
 
-    /// Total steps of the run.
+    /// Total steps of the run: `strain / (gammadot dt)` rounded to a whole
+    /// number of samples, so the run's strain is `run.strain` to within half
+    /// a sample whatever the rounding of `sample_every` to whole steps.
     pub fn total_steps(&self) -> u64 {
-        let per = self.steps_per_sample();
-        let samples = (self.run.strain / self.run.sample_every).round() as u64;
-        per * samples
+        let per = self.steps_per_sample() as f64;
+        let steps = self.run.strain / (self.shear_rate * self.integrator.dt);
+        (per * (steps / per).round().max(1.0)) as u64
+    }
+
+    /// The strain between samples once rounded to whole steps.
+    pub fn sample_strain(&self) -> f64 {
+        self.steps_per_sample() as f64 * self.shear_rate * self.integrator.dt
+    }
+
+    /// What the run will cost, estimated before anything is allocated:
+    /// memory (about [`BYTES_PER_DISK`] a disk), steps, samples kept.
+    pub fn estimate(&self) -> Estimate {
+        let steps = if self.stages.is_empty() {
+            self.total_steps()
+        } else {
+            self.schedule_steps()
+        };
+        Estimate {
+            memory_bytes: self.system.n as f64 * BYTES_PER_DISK,
+            steps,
+            samples: steps / self.steps_per_sample().max(1),
+            core_hours: steps as f64 * self.system.n as f64 * 40e-9 / 3600.0,
+        }
     }
 
     /// Largest stable timestep: `2 / omega_max` with
@@ -456,6 +481,16 @@ impl RunConfig {
                 "an integer >= 2",
             ));
         }
+        let step_strain = self.shear_rate * dt;
+        if r.sample_every < step_strain * (1.0 - 1e-9) {
+            return Err(E::out_of_range(
+                "run.sample_every",
+                r.sample_every,
+                format!(
+                    "at least one step, shear_rate dt = {step_strain:e} (samples fall on whole steps)"
+                ),
+            ));
+        }
         let window_samples = ((r.strain - r.transient) / r.sample_every).floor();
         let needed = 2.0 * r.blocks as f64;
         if window_samples < needed {
@@ -489,6 +524,7 @@ impl RunConfig {
             ));
         }
         self.validate_protocol()?;
+        self.validate_resources()?;
         if let Some(f) = &self.relax {
             check_positive("relax.force_tolerance", f.force_tolerance)?;
             check_positive("relax.dt", f.dt)?;
@@ -499,11 +535,82 @@ impl RunConfig {
 
 /// Most slabs a profile may have.
 pub const MAX_PROFILE_SLABS: usize = 10_000;
+/// Memory a run needs per disk, bytes: a bound on the peak resident set of
+/// `rheodisk bench` (about 400 B a disk at N = 1e4) with room for the
+/// observers and the checkpoint's copy of the state.
+pub const BYTES_PER_DISK: f64 = 2000.0;
+/// Most steps a run may have (1e12: 11 core-years at N = 1000).
+pub const MAX_STEPS: u64 = 1_000_000_000_000;
+/// Most samples a run may keep (the time series lives in the checkpoint).
+pub const MAX_SAMPLES: u64 = 2_000_000;
+
+/// The cost of a run, estimated from its configuration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Estimate {
+    /// Memory, bytes.
+    pub memory_bytes: f64,
+    /// Steps.
+    pub steps: u64,
+    /// Samples of the time series.
+    pub samples: u64,
+    /// Core-hours at 40 ns per atom-step (the default scheme on an AMD
+    /// EPYC Zen 1 core).
+    pub core_hours: f64,
+}
+
+/// Memory available to a new process (Linux `MemAvailable`), bytes.
+fn available_memory() -> Option<f64> {
+    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = info.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024.0)
+}
 
 impl RunConfig {
     /// The largest interaction range of a pair (the large disks').
     pub fn max_range(&self) -> f64 {
         self.range_factor() * self.system.size_ratio
+    }
+
+    /// Checks that the run fits the machine and the documented limits,
+    /// from the estimate, before anything is allocated.
+    fn validate_resources(&self) -> Result<(), ConfigError> {
+        use ConfigError as E;
+        let e = self.estimate();
+        if let Some(free) = available_memory()
+            && e.memory_bytes > free
+        {
+            return Err(E::out_of_range(
+                "system.n",
+                self.system.n as f64,
+                format!(
+                    "a run that fits in memory: about {:.1} GB needed ({BYTES_PER_DISK} B a disk), {:.1} GB available",
+                    e.memory_bytes / 1e9,
+                    free / 1e9
+                ),
+            ));
+        }
+        if e.steps > MAX_STEPS {
+            return Err(E::out_of_range(
+                "run.strain",
+                self.run.strain,
+                format!(
+                    "a run of at most {MAX_STEPS:e} steps: this one is {:.3e} steps (strain / (shear_rate dt)), about {:.2e} core-hours",
+                    e.steps as f64, e.core_hours
+                ),
+            ));
+        }
+        if e.samples > MAX_SAMPLES {
+            return Err(E::out_of_range(
+                "run.sample_every",
+                self.run.sample_every,
+                format!(
+                    "at most {MAX_SAMPLES} samples in a run (the time series lives in the checkpoint): this one takes {}",
+                    e.samples
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// Checks the boundary and the stages.

@@ -6,6 +6,9 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use rheodisk_boundary::Vec2;
 use rheodisk_integrate::Particles;
 
+/// Largest large-to-small diameter ratio of a packing.
+pub const MAX_SIZE_RATIO: f64 = 10.0;
+
 /// A recipe for a random packing: `n` disks, a fraction `small_fraction` of
 /// diameter 1 and the rest of diameter `size_ratio`, at uniformly random
 /// positions in a box of aspect `L_y / L_x = aspect` sized for packing
@@ -89,11 +92,13 @@ impl Packing {
         if !(self.phi > 0.0 && self.phi <= 1.2) {
             return Err(E::out_of_range("system.phi", self.phi, "0 < phi <= 1.2"));
         }
-        if !(self.size_ratio.is_finite() && self.size_ratio >= 1.0) {
+        if !(self.size_ratio >= 1.0 && self.size_ratio <= MAX_SIZE_RATIO) {
             return Err(E::out_of_range(
                 "system.size_ratio",
                 self.size_ratio,
-                "finite and >= 1",
+                format!(
+                    "1 <= size_ratio <= {MAX_SIZE_RATIO} (the stiffness and the list's cells are set by the small disks and the large ones; the study's mixture is 1.4)"
+                ),
             ));
         }
         if !(0.0..=1.0).contains(&self.small_fraction) {

@@ -218,6 +218,88 @@ pub struct Checkpoint {
     /// a resumed run cuts the file back to it.
     #[serde(default)]
     pub profiles_bytes: u64,
+    /// Checksum of `state` ([`state_checksum`]), verified on resume.
+    #[serde(default)]
+    pub state_checksum: Option<String>,
+    /// Work counters of the run's earlier segments (before the last resume).
+    #[serde(default)]
+    pub counters_before: StepInfo,
+}
+
+/// FNV-1a (64 bit) of the state's JSON text, as hex: tells a checkpoint
+/// edited or damaged since it was written.
+pub fn state_checksum(state: &serde_json::Value) -> String {
+    let text = serde_json::to_string(state).expect("a state serialises");
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in text.bytes() {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+/// The paths where two JSON values differ, with both values (`a` first).
+fn differences(path: &str, a: &serde_json::Value, b: &serde_json::Value, out: &mut Vec<String>) {
+    use serde_json::Value;
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) => {
+            let keys: std::collections::BTreeSet<&String> = x.keys().chain(y.keys()).collect();
+            for k in keys {
+                let null = Value::Null;
+                let sub = if path.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{path}.{k}")
+                };
+                differences(
+                    &sub,
+                    x.get(k).unwrap_or(&null),
+                    y.get(k).unwrap_or(&null),
+                    out,
+                );
+            }
+        }
+        _ if a != b => out.push(format!("{path} = {a} in config.ron, {b} in the checkpoint")),
+        _ => {}
+    }
+}
+
+/// Checks that a checkpoint belongs to the folder it is in: its state
+/// matches its checksum, and the folder's `config.ron` is the run it holds.
+fn verify_checkpoint(dir: &Path, cp: &Checkpoint) -> Result<(), Error> {
+    let path = dir.join(CHECKPOINT_FILE);
+    if let Some(sum) = &cp.state_checksum
+        && *sum != state_checksum(&cp.state)
+    {
+        return Err(Error::Format {
+            path,
+            message: "the state does not match its checksum: the checkpoint was edited or damaged since it was written (start the run again)".into(),
+        });
+    }
+    let config_path = dir.join(CONFIG_FILE);
+    if let Ok(text) = std::fs::read_to_string(&config_path) {
+        let written = RunConfig::from_ron(&text).map_err(|e| Error::Format {
+            path: config_path.clone(),
+            message: e.to_string(),
+        })?;
+        let strip = |c: &RunConfig| {
+            let mut c = c.clone();
+            c.program_version = None;
+            serde_json::to_value(c).expect("a configuration serialises")
+        };
+        let mut diff = Vec::new();
+        differences("", &strip(&written), &strip(&cp.config), &mut diff);
+        if !diff.is_empty() {
+            return Err(Error::Format {
+                path: config_path,
+                message: format!(
+                    "differs from the run its checkpoint holds: {} (undo the edit to resume, or start a new run in another folder)",
+                    diff.join("; ")
+                ),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// Between rough walls: the walls' means over the window.
@@ -303,9 +385,11 @@ pub struct Summary {
     pub energy_balance: f64,
     /// Steps run.
     pub steps: u64,
-    /// Neighbour-list builds (this session of the run).
+    /// Neighbour-list builds over the whole run (each resume adds the build
+    /// of its start).
     pub rebuilds: u64,
-    /// Refreshes of the list's active pairs, builds included (this session).
+    /// Refreshes of the list's active pairs, builds included, over the
+    /// whole run.
     #[serde(default)]
     pub refreshes: u64,
     /// Wall time of the whole run, seconds.
@@ -599,6 +683,7 @@ pub fn resume(dir: &Path, progress: &mut dyn FnMut(Progress)) -> Result<RunOutco
         path: path.clone(),
         message: e.to_string(),
     })?;
+    verify_checkpoint(dir, &cp)?;
     let sim = cp.config.simulation(Some(cp.state))?;
     execute(
         cp.config,
@@ -608,6 +693,7 @@ pub fn resume(dir: &Path, progress: &mut dyn FnMut(Progress)) -> Result<RunOutco
             sample_stages: cp.sample_stages,
             strain_origin: cp.strain_origin,
             profiles_bytes: Some(cp.profiles_bytes),
+            counters_before: cp.counters_before,
         },
         cp.profile,
         cp.wall_seconds,
@@ -625,6 +711,8 @@ struct Resumed {
     /// The length `profiles.csv` had at the checkpoint (`None`: a fresh
     /// file).
     profiles_bytes: Option<u64>,
+    /// Work counters of the earlier segments.
+    counters_before: StepInfo,
 }
 
 /// Sets the walls' drive to that of the stage holding step `step` (a
@@ -696,7 +784,18 @@ fn execute(
         mut sample_stages,
         strain_origin,
         profiles_bytes,
+        counters_before,
     } = resumed;
+    // Work counters over the whole run, earlier segments included.
+    let counters = |sim: &Simulation| {
+        let now = sim.dynamics().info();
+        StepInfo {
+            rebuilds: counters_before.rebuilds + now.rebuilds,
+            solver_iterations: counters_before.solver_iterations + now.solver_iterations,
+            refreshes: counters_before.refreshes + now.refreshes,
+            serial_refreshes: counters_before.serial_refreshes + now.serial_refreshes,
+        }
+    };
     let schedule = config.schedule();
     let staged = !config.stages.is_empty();
     let walls = matches!(config.boundary, BoundarySpec::Walls { .. });
@@ -736,9 +835,12 @@ fn execute(
         if let Some(p) = profile {
             write_atomic(&dir.join(PROFILE_FILE), p.window_csv(blocks).as_bytes())?;
         }
+        let state = sim.dynamics().state_json();
         let cp = Checkpoint {
             config: config.clone(),
-            state: sim.dynamics().state_json(),
+            state_checksum: Some(state_checksum(&state)),
+            counters_before: counters(sim),
+            state,
             samples: samples.to_vec(),
             wall_seconds: wall,
             profile: profile.clone(),
@@ -822,7 +924,7 @@ fn execute(
     }
     let wall = wall_before + clock.elapsed().as_secs_f64();
     let steps = sim.dynamics().steps();
-    let info = sim.dynamics().info();
+    let info = counters(&sim);
     let mut summary = if staged {
         let window: Vec<&Sample> = samples
             .iter()

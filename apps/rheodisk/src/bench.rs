@@ -6,6 +6,7 @@ use std::time::Instant;
 
 /// Options of `rheodisk bench`.
 #[derive(clap::Args, Debug)]
+#[command(allow_negative_numbers = true)]
 pub struct BenchArgs {
     /// Number of disks.
     #[arg(long, default_value_t = 10_000)]
@@ -119,9 +120,8 @@ fn measure(a: &BenchArgs, threads: usize) -> Result<()> {
         String::new()
     };
     println!(
-        "rheodisk bench: N={} boundary={} phi={} u={} gammadot={} dt={} scheme={} skin={} active_skin={} solve_tolerance={} threads={} steps={}: {:.1} ns/atom-step ({:.3e} ns/atom per unit strain){}, {:.0} steps/s, {:.2} rebuilds/1000 steps, {:.2} refreshes/1000 steps, {:.2} active pairs/particle, {:.2} solver iterations/step, {} of {} refreshes split among threads, peak RSS {} ({:.0} B/particle), {}",
+        "rheodisk bench: N={} phi={} u={} gammadot={} dt={} scheme={} skin={} active_skin={} solve_tolerance={} threads={} boundary={} steps={}: {:.1} ns/atom-step ({:.3e} ns/atom per unit strain){}, {:.0} steps/s, {:.2} rebuilds/1000 steps, {:.2} refreshes/1000 steps, {:.2} active pairs/particle, {:.2} solver iterations/step, {} of {} refreshes split among threads, peak RSS {} ({:.0} B/particle), {}",
         a.n,
-        a.boundary,
         a.phi,
         a.u,
         a.gammadot,
@@ -131,6 +131,7 @@ fn measure(a: &BenchArgs, threads: usize) -> Result<()> {
         a.active_skin,
         a.solve_tolerance,
         threads,
+        a.boundary,
         a.steps,
         ns,
         // A step advances the strain by gammadot dt: the cost that compares

@@ -16,7 +16,8 @@ mod sweep;
 #[command(
     name = "rheodisk",
     version,
-    about = "Rheology of sheared attractive soft disks"
+    about = "Rheology of sheared attractive soft disks",
+    after_help = "Errors print without a stack backtrace; RHEODISK_BACKTRACE=1 adds one."
 )]
 struct Cli {
     #[command(subcommand)]
@@ -54,8 +55,27 @@ enum Command {
     Fit(fit::FitArgs),
 }
 
-fn main() -> Result<()> {
-    match Cli::parse().command {
+/// Runs the command; a failure prints as `error: ...` with its causes, one
+/// a line, and no stack backtrace (whatever `RUST_BACKTRACE` says) unless
+/// `RHEODISK_BACKTRACE=1` asks for one. Exit code 1.
+fn main() -> std::process::ExitCode {
+    match run_command(Cli::parse().command) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            for cause in e.chain().skip(1) {
+                eprintln!("  caused by: {cause}");
+            }
+            if std::env::var("RHEODISK_BACKTRACE").is_ok_and(|v| v == "1") {
+                eprintln!("{}", e.backtrace());
+            }
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+fn run_command(command: Command) -> Result<()> {
+    match command {
         Command::Run {
             file,
             out,
@@ -86,6 +106,21 @@ fn main() -> Result<()> {
                 );
             }
             eprintln!("run folder: {}", dir.display());
+            let e = config.estimate();
+            eprintln!(
+                "{} disks, {} steps, {} samples: about {:.2} core-hours at 40 ns per atom-step",
+                config.system.n, e.steps, e.samples, e.core_hours
+            );
+            let rounded = config.sample_strain();
+            if config.stages.is_empty()
+                && (rounded - config.run.sample_every).abs() > 1e-9 * config.run.sample_every
+            {
+                eprintln!(
+                    "note: run.sample_every = {} is {} steps of shear_rate dt: samples every {rounded:e} of strain",
+                    config.run.sample_every,
+                    config.steps_per_sample()
+                );
+            }
             let outcome = run::start(&config, &dir, &mut progress_bar(quiet, "shearing"))
                 .with_context(|| {
                     format!("running {} (files written so far are kept)", dir.display())

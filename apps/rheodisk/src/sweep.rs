@@ -89,7 +89,16 @@ pub fn run(args: &SweepArgs) -> Result<()> {
         );
         return Ok(());
     }
-    let jobs = args.jobs.unwrap_or(plan.campaign.jobs).max(1);
+    let jobs = args.jobs.unwrap_or(plan.campaign.jobs);
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if jobs == 0 {
+        bail!("--jobs 0 (or the campaign's jobs: 0): allowed is 1 or more chains at once");
+    }
+    if jobs > cores {
+        eprintln!(
+            "note: {jobs} chains at once on {cores} cores: they share the cores (each runs one thread)"
+        );
+    }
     eprintln!(
         "campaign {}: {} state points in {} chains, {} at once, in {}",
         plan.campaign.name,

@@ -241,6 +241,13 @@ fn point_config(
     let (strain, transient) = tier.budget(chained);
     c.run.strain = strain;
     c.run.transient = transient;
+    // A point samples at most once a step: at the fastest rates the base's
+    // sample_every can be shorter than a step, gammadot dt (the point's
+    // config.ron records the value it ran with).
+    let step = p.gammadot * c.integrator.dt;
+    if c.run.sample_every < step {
+        c.run.sample_every = step;
+    }
     c.program_version = None;
     c.validate().map_err(|source| CampaignError::Point {
         point: p.id(),

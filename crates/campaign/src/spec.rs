@@ -138,6 +138,7 @@ impl Campaign {
     /// a bare value (`chained_transient: 1.0`, `phi: [0.82]`) as well as
     /// `Some(..)`.
     pub fn from_ron(text: &str) -> Result<Self, CampaignError> {
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         ron::Options::default()
             .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
             .from_str(text)

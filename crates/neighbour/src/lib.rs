@@ -325,7 +325,7 @@ impl NeighbourList {
                 < r * r)
                 & keep(i, j)
         };
-        if let Some(grid) = Grid::new(boundary, rl) {
+        if let Some(grid) = Grid::new(boundary, rl, n) {
             self.bin(positions, &grid);
             let (ncx, ncy) = (grid.ncx, grid.ncy);
             let wx = boundary.lx() / ncx as f64;
@@ -436,7 +436,7 @@ impl NeighbourList {
     /// and with it the rounding of every sum, does not depend on the skin.
     /// `None` when the box has fewer than three such cells along an axis.
     pub fn cell_order<B: Boundary>(&mut self, positions: &[Vec2], boundary: &B) -> Option<&[u32]> {
-        let grid = Grid::new(boundary, self.max_cutoff + SORT_MARGIN)?;
+        let grid = Grid::new(boundary, self.max_cutoff + SORT_MARGIN, positions.len())?;
         self.bin(positions, &grid);
         Some(&self.cell_members)
     }
@@ -523,11 +523,17 @@ struct Grid {
 }
 
 impl Grid {
-    /// The grid of cells at least `range` wide; `None` below three cells
-    /// along an axis (a cell search would then meet a cell twice).
-    fn new<B: Boundary>(boundary: &B, range: f64) -> Option<Self> {
-        let ncx = (boundary.lx() / range).floor() as usize;
-        let ncy = (boundary.ly() / range).floor() as usize;
+    /// The grid of cells at least `range` wide, and no more than about
+    /// four cells a particle (a dilute packing gets wider cells, so the
+    /// grid's memory stays proportional to the particles whatever the box);
+    /// `None` below three cells along an axis (a cell search would then
+    /// meet a cell twice).
+    fn new<B: Boundary>(boundary: &B, range: f64, particles: usize) -> Option<Self> {
+        let most = 4.0 * particles as f64 + 64.0;
+        let (fx, fy) = (boundary.lx() / range, boundary.ly() / range);
+        let widen = (fx * fy / most).sqrt().max(1.0);
+        let ncx = (fx / widen).floor() as usize;
+        let ncy = (fy / widen).floor() as usize;
         (ncx >= 3 && ncy >= 3).then(|| Self::with_cells(boundary, ncx, ncy))
     }
 
@@ -707,6 +713,31 @@ mod tests {
 
     /// The cell path against all pairs with the same minimum image, at
     /// strains on both sides of the offset wrap; lists sorted, `j > i`.
+    #[test]
+    fn a_dilute_box_gets_at_most_four_cells_a_particle() {
+        // phi = 1e-12 for 100 unit disks: a box of side 9e6.
+        let (lx, ly) = (8.9e6, 8.9e6);
+        let b = LeesEdwards::at_strain(lx, ly, 0.0, 0.0).unwrap();
+        let grid = Grid::new(&b, 1.5, 100).unwrap();
+        assert!(
+            grid.ncx * grid.ncy <= 4 * 100 + 64,
+            "{} cells",
+            grid.ncx * grid.ncy
+        );
+        let pos = random_positions(100, lx, ly, 2);
+        let mut nl = NeighbourList::new(1.0, 0.5).unwrap();
+        nl.build(&pos, &[1.0; 100], &b, |d| d).unwrap();
+        assert_eq!(nl.len(), 0);
+        // A dense packing keeps its cells of the list range.
+        let dense = Grid::new(
+            &LeesEdwards::at_strain(40.0, 40.0, 0.0, 0.0).unwrap(),
+            1.5,
+            1100,
+        )
+        .unwrap();
+        assert_eq!((dense.ncx, dense.ncy), (26, 26));
+    }
+
     #[test]
     fn frozen_pairs_are_left_out_and_no_other() {
         let (lx, ly) = (14.0, 12.0);

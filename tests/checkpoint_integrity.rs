@@ -1,0 +1,127 @@
+//! A checkpoint knows what it belongs to: resuming it refuses an edited
+//! `config.ron`, a hand-edited state and another run's checkpoint, naming
+//! what differs; the work counters of a resumed run cover the whole run.
+
+use rheodisk::RunConfig;
+use rheodisk::config::{RunSpec, SystemSpec};
+use rheodisk::run::{self, CHECKPOINT_FILE, CONFIG_FILE};
+use std::path::PathBuf;
+
+struct TempDir(PathBuf);
+
+impl TempDir {
+    fn new(name: &str) -> Self {
+        let path =
+            std::env::temp_dir().join(format!("rheodisk-integrity-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&path);
+        Self(path)
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn config(n: usize, seed: u64) -> RunConfig {
+    RunConfig {
+        system: SystemSpec {
+            n,
+            ..SystemSpec::default()
+        },
+        shear_rate: 1e-2,
+        run: RunSpec {
+            strain: 2.0,
+            transient: 0.5,
+            sample_every: 0.01,
+            blocks: 4,
+            checkpoint_every: 0.5,
+            ..RunSpec::default()
+        },
+        seed,
+        ..RunConfig::default()
+    }
+}
+
+/// A run of `cfg` in `dir` whose checkpoint at half the strain is kept in
+/// `half` (with the folder's config.ron).
+fn half_run(cfg: &RunConfig, dir: &TempDir, half: &TempDir) -> run::RunOutcome {
+    std::fs::create_dir_all(&half.0).unwrap();
+    let mut copied = false;
+    let out = run::start(cfg, &dir.0, &mut |p| {
+        if !copied && p.strain > 1.0 + 1e-9 {
+            for f in [CHECKPOINT_FILE, CONFIG_FILE] {
+                std::fs::copy(dir.0.join(f), half.0.join(f)).unwrap();
+            }
+            copied = true;
+        }
+    })
+    .unwrap();
+    assert!(copied);
+    out
+}
+
+#[test]
+fn resume_refuses_what_does_not_belong_and_counts_the_whole_run() {
+    let (a, half) = (TempDir::new("a"), TempDir::new("half"));
+    let full = half_run(&config(200, 1), &a, &half);
+
+    // An edited config.ron: the resume names the field and both values.
+    let edited = TempDir::new("edited");
+    std::fs::create_dir_all(&edited.0).unwrap();
+    std::fs::copy(half.0.join(CHECKPOINT_FILE), edited.0.join(CHECKPOINT_FILE)).unwrap();
+    let text = std::fs::read_to_string(half.0.join(CONFIG_FILE)).unwrap();
+    std::fs::write(edited.0.join(CONFIG_FILE), text.replace("n: 200", "n: 300")).unwrap();
+    let err = run::resume(&edited.0, &mut |_| {}).unwrap_err().to_string();
+    assert!(
+        err.contains("system.n = 300 in config.ron, 200 in the checkpoint"),
+        "{err}"
+    );
+
+    // A hand-edited state fails its checksum.
+    let tampered = TempDir::new("tampered");
+    std::fs::create_dir_all(&tampered.0).unwrap();
+    std::fs::copy(half.0.join(CONFIG_FILE), tampered.0.join(CONFIG_FILE)).unwrap();
+    let mut cp: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(half.0.join(CHECKPOINT_FILE)).unwrap())
+            .unwrap();
+    let x = &mut cp["state"]["particles"]["pos"][0][0];
+    *x = serde_json::json!(x.as_f64().unwrap() + 1e-3);
+    std::fs::write(tampered.0.join(CHECKPOINT_FILE), cp.to_string()).unwrap();
+    let err = run::resume(&tampered.0, &mut |_| {})
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("checksum"), "{err}");
+
+    // Another run's checkpoint in this folder: config.ron says what differs.
+    let (b, other_half) = (TempDir::new("b"), TempDir::new("other"));
+    half_run(&config(200, 2), &b, &other_half);
+    std::fs::copy(
+        other_half.0.join(CHECKPOINT_FILE),
+        half.0.join("other.json"),
+    )
+    .unwrap();
+    let mixed = TempDir::new("mixed");
+    std::fs::create_dir_all(&mixed.0).unwrap();
+    std::fs::copy(half.0.join(CONFIG_FILE), mixed.0.join(CONFIG_FILE)).unwrap();
+    std::fs::copy(half.0.join("other.json"), mixed.0.join(CHECKPOINT_FILE)).unwrap();
+    let err = run::resume(&mixed.0, &mut |_| {}).unwrap_err().to_string();
+    assert!(
+        err.contains("seed = 1 in config.ron, 2 in the checkpoint"),
+        "{err}"
+    );
+
+    // The untouched copy resumes, and its counters cover the whole run.
+    let resumed = run::resume(&half.0, &mut |_| {}).unwrap();
+    assert_eq!(resumed.summary.steps, full.summary.steps);
+    assert!(
+        resumed.summary.rebuilds >= full.summary.rebuilds
+            && resumed.summary.refreshes >= full.summary.refreshes,
+        "resumed counters {} / {} against the whole run's {} / {}",
+        resumed.summary.rebuilds,
+        resumed.summary.refreshes,
+        full.summary.rebuilds,
+        full.summary.refreshes
+    );
+}
