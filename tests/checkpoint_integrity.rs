@@ -2,27 +2,12 @@
 //! `config.ron`, a hand-edited state and another run's checkpoint, naming
 //! what differs; the work counters of a resumed run cover the whole run.
 
+mod common;
+
+use common::TempDir;
 use rheodisk::RunConfig;
 use rheodisk::config::{RunSpec, SystemSpec};
 use rheodisk::run::{self, CHECKPOINT_FILE, CONFIG_FILE};
-use std::path::PathBuf;
-
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(name: &str) -> Self {
-        let path =
-            std::env::temp_dir().join(format!("rheodisk-integrity-{}-{name}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&path);
-        Self(path)
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
 
 fn config(n: usize, seed: u64) -> RunConfig {
     RunConfig {
@@ -64,11 +49,14 @@ fn half_run(cfg: &RunConfig, dir: &TempDir, half: &TempDir) -> run::RunOutcome {
 
 #[test]
 fn resume_refuses_what_does_not_belong_and_counts_the_whole_run() {
-    let (a, half) = (TempDir::new("a"), TempDir::new("half"));
+    let (a, half) = (
+        TempDir::new("integrity", "a"),
+        TempDir::new("integrity", "half"),
+    );
     let full = half_run(&config(200, 1), &a, &half);
 
     // An edited config.ron: the resume names the field and both values.
-    let edited = TempDir::new("edited");
+    let edited = TempDir::new("integrity", "edited");
     std::fs::create_dir_all(&edited.0).unwrap();
     std::fs::copy(half.0.join(CHECKPOINT_FILE), edited.0.join(CHECKPOINT_FILE)).unwrap();
     let text = std::fs::read_to_string(half.0.join(CONFIG_FILE)).unwrap();
@@ -80,7 +68,7 @@ fn resume_refuses_what_does_not_belong_and_counts_the_whole_run() {
     );
 
     // A hand-edited state fails its checksum.
-    let tampered = TempDir::new("tampered");
+    let tampered = TempDir::new("integrity", "tampered");
     std::fs::create_dir_all(&tampered.0).unwrap();
     std::fs::copy(half.0.join(CONFIG_FILE), tampered.0.join(CONFIG_FILE)).unwrap();
     let mut cp: serde_json::Value =
@@ -95,14 +83,17 @@ fn resume_refuses_what_does_not_belong_and_counts_the_whole_run() {
     assert!(err.contains("checksum"), "{err}");
 
     // Another run's checkpoint in this folder: config.ron says what differs.
-    let (b, other_half) = (TempDir::new("b"), TempDir::new("other"));
+    let (b, other_half) = (
+        TempDir::new("integrity", "b"),
+        TempDir::new("integrity", "other"),
+    );
     half_run(&config(200, 2), &b, &other_half);
     std::fs::copy(
         other_half.0.join(CHECKPOINT_FILE),
         half.0.join("other.json"),
     )
     .unwrap();
-    let mixed = TempDir::new("mixed");
+    let mixed = TempDir::new("integrity", "mixed");
     std::fs::create_dir_all(&mixed.0).unwrap();
     std::fs::copy(half.0.join(CONFIG_FILE), mixed.0.join(CONFIG_FILE)).unwrap();
     std::fs::copy(half.0.join("other.json"), mixed.0.join(CHECKPOINT_FILE)).unwrap();

@@ -9,30 +9,13 @@
 //! first sample past half the strain (the file then holds exactly the first
 //! half), the first run goes on to the end, and the second folder is resumed.
 
+mod common;
+
+use common::TempDir;
 use rheodisk::config::{DampingSpec, IntegratorSpec, RunSpec, SystemSpec};
 use rheodisk::run::{self, CHECKPOINT_FILE, Checkpoint, RunOutcome, TIMESERIES_FILE};
 use rheodisk::{RunConfig, Sample, Scheme};
-use std::path::{Path, PathBuf};
-
-/// A temporary folder, removed on drop (also when the test fails).
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(name: &str) -> Self {
-        let path = std::env::temp_dir().join(format!(
-            "rheodisk-determinism-{}-{name}",
-            std::process::id()
-        ));
-        let _ = std::fs::remove_dir_all(&path);
-        Self(path)
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
+use std::path::Path;
 
 /// N = 300 at phi = 0.82, u = 2e-4 (the defaults), gammadot = 1e-2, strain
 /// 3 (3000 steps at dt = 0.1): the run crosses several wraps of the
@@ -112,9 +95,9 @@ fn assert_same_bits(a: &RunOutcome, b: &RunOutcome, what: &str) {
 fn one_seed_and_resume_give_the_same_bits(scheme: Scheme) {
     let tag = format!("{scheme:?}");
     let (a, b, c) = (
-        TempDir::new(&format!("{tag}-a")),
-        TempDir::new(&format!("{tag}-b")),
-        TempDir::new(&format!("{tag}-c")),
+        TempDir::new("determinism", &format!("{tag}-a")),
+        TempDir::new("determinism", &format!("{tag}-b")),
+        TempDir::new("determinism", &format!("{tag}-c")),
     );
     let cfg = config(scheme, 7);
     std::fs::create_dir_all(&c.0).unwrap();

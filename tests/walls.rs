@@ -13,28 +13,14 @@
 //! - A two-stage protocol checkpointed inside its second stage and resumed
 //!   gives the bits of the run that never stopped.
 
+mod common;
+
+use common::TempDir;
 use rheodisk::RunConfig;
 use rheodisk::config::{BoundarySpec, Drive, IntegratorSpec, RunSpec, Stage, SystemSpec};
 use rheodisk::potential::PotentialSpec;
 use rheodisk::run::{self, CHECKPOINT_FILE, PROFILES_FILE, RunOutcome, Summary, TIMESERIES_FILE};
-use std::path::{Path, PathBuf};
-
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(name: &str) -> Self {
-        let path =
-            std::env::temp_dir().join(format!("rheodisk-walls-{}-{name}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&path);
-        Self(path)
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
+use std::path::Path;
 
 /// A CSV file as columns by header name.
 fn columns(path: &Path) -> std::collections::HashMap<String, Vec<f64>> {
@@ -88,7 +74,7 @@ fn lees_edwards(n: usize, u: f64, rate: f64) -> RunConfig {
 
 #[test]
 fn homogeneous_lees_edwards_flow_has_flat_profiles_and_no_band() {
-    let dir = TempDir::new("le");
+    let dir = TempDir::new("walls", "le");
     let rate = 1e-2;
     let out = run::start(&lees_edwards(1000, 0.0, rate), &dir.0, &mut |_| {}).unwrap();
     let p = columns(&dir.0.join(run::PROFILE_FILE));
@@ -180,7 +166,7 @@ fn stress(s: f64, time: f64) -> Stage {
 
 #[test]
 fn walls_at_an_imposed_rate_balance_their_forces_and_carry_the_bulk_stress() {
-    let dir = TempDir::new("rate");
+    let dir = TempDir::new("walls", "rate");
     let cfg = walls(800, 0.82, 0.0, vec![rate(1e-2, 8.0)]);
     let out = run::start(&cfg, &dir.0, &mut |_| {}).unwrap();
     let w = out.summary.walls.expect("wall summary");
@@ -215,7 +201,7 @@ fn walls_at_an_imposed_rate_balance_their_forces_and_carry_the_bulk_stress() {
 fn an_imposed_stress_far_below_yield_arrests_the_wall_and_far_above_it_flows() {
     // A jammed attractive packing: phi = 0.86, u = 2e-3.
     let (phi, u) = (0.86, 2e-3);
-    let low = TempDir::new("low");
+    let low = TempDir::new("walls", "low");
     let cfg = walls(600, phi, u, vec![rate(1e-2, 1.0), stress(1e-6, 3000.0)]);
     let out = run::start(&cfg, &low.0, &mut |_| {}).unwrap();
     let g = out.summary.walls.unwrap().gammadot_w;
@@ -228,7 +214,7 @@ fn an_imposed_stress_far_below_yield_arrests_the_wall_and_far_above_it_flows() {
     // A flat channel (aspect 0.5, l_y = 16) so that the velocity profile
     // settles within the stage: the wall rate climbs for about t = 1500
     // (momentum diffuses across l_y), the window is t = 1500-3000.
-    let high = TempDir::new("high");
+    let high = TempDir::new("walls", "high");
     let sigma0 = 2e-2;
     let cfg = walls_aspect(
         600,
@@ -241,7 +227,7 @@ fn an_imposed_stress_far_below_yield_arrests_the_wall_and_far_above_it_flows() {
     let g = out.summary.walls.unwrap().gammadot_w;
     println!("sigma0 {sigma0}: gammadot_w {g:?}");
     assert!(g.mean > 1e-3, "no flow at sigma0 = {sigma0}: {g:?}");
-    let check = TempDir::new("check");
+    let check = TempDir::new("walls", "check");
     let cfg = walls_aspect(600, phi, u, 0.5, vec![rate(g.mean, 20.0)]);
     let out = run::start(&cfg, &check.0, &mut |_| {}).unwrap();
     let sw = out.summary.walls.unwrap().sigma_wall;
@@ -270,7 +256,10 @@ fn same_bits(a: &RunOutcome, b: &RunOutcome) {
 
 #[test]
 fn a_two_stage_protocol_resumed_inside_its_second_stage_gives_the_same_bits() {
-    let (a, c) = (TempDir::new("stages-a"), TempDir::new("stages-c"));
+    let (a, c) = (
+        TempDir::new("walls", "stages-a"),
+        TempDir::new("walls", "stages-c"),
+    );
     let cfg = walls(300, 0.84, 2e-4, vec![rate(1e-2, 1.0), stress(2e-3, 300.0)]);
     std::fs::create_dir_all(&c.0).unwrap();
     let mut copied = false;
@@ -387,7 +376,7 @@ mod confinement {
 
 #[test]
 fn a_run_started_from_another_folder_continues_its_final_state() {
-    let (prep, next) = (TempDir::new("prep"), TempDir::new("next"));
+    let (prep, next) = (TempDir::new("walls", "prep"), TempDir::new("walls", "next"));
     let cfg = walls(300, 0.84, 2e-4, vec![rate(2e-2, 1.0)]);
     let first = run::start(&cfg, &prep.0, &mut |_| {}).unwrap();
     let mut cont = walls(300, 0.84, 2e-4, vec![stress(1e-3, 100.0)]);

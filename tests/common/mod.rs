@@ -124,3 +124,22 @@ pub fn random_velocities(rng: &mut StdRng, n: usize, amp: f64) -> Vec<Vec2> {
 pub fn rel(a: f64, b: f64, floor: f64) -> f64 {
     (a - b).abs() / a.abs().max(b.abs()).max(floor)
 }
+
+/// A temporary folder, removed on drop (also when the test fails), named
+/// after the test file's `prefix`, the process and `name`.
+pub struct TempDir(pub std::path::PathBuf);
+
+impl TempDir {
+    pub fn new(prefix: &str, name: &str) -> Self {
+        let path =
+            std::env::temp_dir().join(format!("rheodisk-{prefix}-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&path);
+        Self(path)
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
