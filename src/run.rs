@@ -264,6 +264,14 @@ fn differences(path: &str, a: &serde_json::Value, b: &serde_json::Value, out: &m
     }
 }
 
+/// Fields of `config.ron` that may be edited between a checkpoint and its
+/// resume: they change how fast a run goes, never its bits.
+pub const PERFORMANCE_FIELDS: [&str; 3] = [
+    "integrator.threads",
+    "integrator.skin",
+    "integrator.active_skin",
+];
+
 /// Checks that a checkpoint belongs to the folder it is in: its state
 /// matches its checksum, and the folder's `config.ron` is the run it holds.
 fn verify_checkpoint(dir: &Path, cp: &Checkpoint) -> Result<(), Error> {
@@ -289,6 +297,11 @@ fn verify_checkpoint(dir: &Path, cp: &Checkpoint) -> Result<(), Error> {
         };
         let mut diff = Vec::new();
         differences("", &strip(&written), &strip(&cp.config), &mut diff);
+        diff.retain(|d| {
+            !PERFORMANCE_FIELDS
+                .iter()
+                .any(|f| d.starts_with(&format!("{f} =")))
+        });
         if !diff.is_empty() {
             return Err(Error::Format {
                 path: config_path,
@@ -679,11 +692,19 @@ pub fn start_from_state(
 /// Continues the run in `dir` from its checkpoint.
 pub fn resume(dir: &Path, progress: &mut dyn FnMut(Progress)) -> Result<RunOutcome, Error> {
     let path = dir.join(CHECKPOINT_FILE);
-    let cp: Checkpoint = serde_json::from_str(&read(&path)?).map_err(|e| Error::Format {
+    let mut cp: Checkpoint = serde_json::from_str(&read(&path)?).map_err(|e| Error::Format {
         path: path.clone(),
         message: e.to_string(),
     })?;
     verify_checkpoint(dir, &cp)?;
+    // The performance fields of config.ron take effect.
+    if let Ok(written) = read(&dir.join(CONFIG_FILE))
+        .and_then(|t| RunConfig::from_ron(&t).map_err(|e| Error::Config(e)))
+    {
+        cp.config.integrator.threads = written.integrator.threads;
+        cp.config.integrator.skin = written.integrator.skin;
+        cp.config.integrator.active_skin = written.integrator.active_skin;
+    }
     let sim = cp.config.simulation(Some(cp.state))?;
     execute(
         cp.config,

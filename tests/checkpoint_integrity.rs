@@ -1,6 +1,7 @@
 //! A checkpoint knows what it belongs to: resuming it refuses an edited
 //! `config.ron`, a hand-edited state and another run's checkpoint, naming
-//! what differs; the work counters of a resumed run cover the whole run.
+//! what differs, and takes an edited performance field (threads); the work
+//! counters of a resumed run cover the whole run.
 
 mod common;
 
@@ -103,8 +104,21 @@ fn resume_refuses_what_does_not_belong_and_counts_the_whole_run() {
         "{err}"
     );
 
-    // The untouched copy resumes, and its counters cover the whole run.
+    // The copy resumes, with a performance field edited (the same bits for
+    // any number of threads), and its counters cover the whole run.
+    let text = std::fs::read_to_string(half.0.join(CONFIG_FILE)).unwrap();
+    assert!(text.contains("threads: 1,"));
+    std::fs::write(
+        half.0.join(CONFIG_FILE),
+        text.replace("threads: 1,", "threads: 2,"),
+    )
+    .unwrap();
     let resumed = run::resume(&half.0, &mut |_| {}).unwrap();
+    assert_eq!(
+        std::fs::read(half.0.join(run::TIMESERIES_FILE)).unwrap(),
+        std::fs::read(a.0.join(run::TIMESERIES_FILE)).unwrap(),
+        "two threads after the resume give other bits"
+    );
     assert_eq!(resumed.summary.steps, full.summary.steps);
     assert!(
         resumed.summary.rebuilds >= full.summary.rebuilds
