@@ -92,6 +92,12 @@ const ERR_NAMES: &[&str] = &["sigma_err", "err", "stress_err", "error", "sigma_e
 /// the file, line and value involved.
 pub fn run(args: &FitArgs) -> Result<()> {
     let model = model_by_name(&args.model).map_err(|e| anyhow!("{e}"))?;
+    if args.curve_points < 2 {
+        bail!(
+            "--curve-points {}: allowed is 2 or more (the model curve of fit_curve.csv)",
+            args.curve_points
+        );
+    }
     let mut points = Vec::new();
     for path in &args.files {
         points.extend(read_input(path)?);
@@ -185,7 +191,7 @@ pub fn run(args: &FitArgs) -> Result<()> {
         let mut w = csv::Writer::from_writer(Vec::new());
         w.write_record(["gammadot", "sigma"])?;
         let grid = if hi > lo {
-            log_grid(lo, hi, args.curve_points.max(2))
+            log_grid(lo, hi, args.curve_points)
         } else {
             vec![lo]
         };

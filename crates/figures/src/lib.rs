@@ -174,6 +174,21 @@ pub fn draw_figures(rows: &[TableRow], out: &Path) -> Result<Report, FigureError
         path: out.to_owned(),
         source,
     })?;
+    // Rows a flow curve cannot hold are left out, each with a line saying
+    // why.
+    let mut dropped = Vec::new();
+    let kept: Vec<TableRow> = rows
+        .iter()
+        .filter(|r| match unusable(r) {
+            Some(why) => {
+                dropped.push(format!("dropped row {}: {why}", r.id));
+                false
+            }
+            None => true,
+        })
+        .cloned()
+        .collect();
+    let rows = &kept[..];
     let curves = Curves::from_rows(rows);
     let mut notes = vec![format!(
         "{} rows, {} flow curves at N = {}",
@@ -181,6 +196,7 @@ pub fn draw_figures(rows: &[TableRow], out: &Path) -> Result<Report, FigureError
         curves.curves.len(),
         curves.n
     )];
+    notes.extend(dropped);
     if !curves.other_sizes.is_empty() {
         notes.push(format!(
             "rows with N = {:?} not drawn (the figures use N = {})",
@@ -234,6 +250,24 @@ pub fn draw_figures(rows: &[TableRow], out: &Path) -> Result<Report, FigureError
         fits: path,
         notes,
     })
+}
+
+/// Why a table row cannot be a point of a flow curve, if it cannot: a rate
+/// or stress that is not finite and positive, or a `z` or error that is not
+/// finite (or negative).
+fn unusable(r: &TableRow) -> Option<String> {
+    let positive = |name: &str, v: f64| {
+        (!(v.is_finite() && v > 0.0))
+            .then(|| format!("{name} = {v} (a flow curve needs finite {name} > 0)"))
+    };
+    let finite = |name: &str, v: f64| {
+        (!(v.is_finite() && v >= 0.0)).then(|| format!("{name} = {v} (needs a finite value >= 0)"))
+    };
+    positive("gammadot", r.gammadot)
+        .or_else(|| positive("sigma", r.sigma))
+        .or_else(|| finite("sigma_err", r.sigma_err))
+        .or_else(|| finite("z", r.z))
+        .or_else(|| finite("z_err", r.z_err))
 }
 
 /// Writes `value` as pretty JSON to `path` and returns the path.

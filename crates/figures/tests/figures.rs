@@ -247,6 +247,31 @@ fn an_incomplete_table_names_the_skipped_figures() {
 }
 
 #[test]
+fn rows_a_flow_curve_cannot_hold_are_dropped_one_line_each() {
+    let mut rows: Vec<TableRow> = table::read(&fixture_path())
+        .unwrap()
+        .into_iter()
+        .filter(|r| r.phi == 0.82 && r.u == 2e-4)
+        .collect();
+    let n = rows.len();
+    rows[0].sigma = -1e-3;
+    rows[1].sigma = f64::NAN;
+    rows[2].z = f64::INFINITY;
+    let (a, b, c) = (rows[0].id.clone(), rows[1].id.clone(), rows[2].id.clone());
+    let report = draw_figures(&rows, &out_dir("figures-dropped")).unwrap();
+    let dropped: Vec<&String> = report
+        .notes
+        .iter()
+        .filter(|l| l.starts_with("dropped row"))
+        .collect();
+    assert_eq!(dropped.len(), 3, "{:?}", report.notes);
+    assert!(dropped[0].contains(&a) && dropped[0].contains("sigma = -0.001"));
+    assert!(dropped[1].contains(&b) && dropped[1].contains("sigma = NaN"));
+    assert!(dropped[2].contains(&c) && dropped[2].contains("z = inf"));
+    assert!(report.notes[0].starts_with(&format!("{} rows", n - 3)));
+}
+
+#[test]
 fn an_empty_table_skips_everything_without_a_crash() {
     let out = out_dir("figures-empty");
     let report = draw_figures(&[], &out).unwrap();

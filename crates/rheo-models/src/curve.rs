@@ -210,6 +210,11 @@ pub trait CurveModel {
     fn requires_positive_x(&self) -> bool {
         true
     }
+    /// Whether the model needs `y > 0` (flow models: a flow curve's
+    /// stresses are positive; by default as [`requires_positive_x`](Self::requires_positive_x)).
+    fn requires_positive_y(&self) -> bool {
+        self.requires_positive_x()
+    }
     /// A starting point for the fit, from the data.
     fn initial_guess(&self, data: &CurveData) -> Vec<f64>;
 }
@@ -355,10 +360,19 @@ pub fn fit_curve<M: CurveModel + ?Sized>(
             params: m,
         });
     }
+    let mut xs = data.x.clone();
+    xs.sort_by(f64::total_cmp);
+    xs.dedup();
+    if xs.len() < m {
+        return Err(ModelError::TooFewDistinct {
+            distinct: xs.len(),
+            params: m,
+        });
+    }
     if model.requires_positive_x() {
         data.check_positive_x()?;
     }
-    if opts.residuals == ResidualKind::Log {
+    if opts.residuals == ResidualKind::Log || model.requires_positive_y() {
         data.check_positive_y()?;
     }
     let start = match &opts.start {

@@ -56,6 +56,18 @@ pub enum ModelError {
         /// Number of parameters.
         params: usize,
     },
+    /// Fewer distinct values of the control variable than parameters: the
+    /// parameters are not determined (four stresses at one rate fix no
+    /// flow index).
+    #[error(
+        "{distinct} distinct x values (rates) are too few for {params} parameters (need at least {params})"
+    )]
+    TooFewDistinct {
+        /// Distinct `x` values.
+        distinct: usize,
+        /// Number of parameters.
+        params: usize,
+    },
     /// A parameter vector or bound list has the wrong length.
     #[error("expected {expected} parameters, got {found}")]
     WrongParamCount {

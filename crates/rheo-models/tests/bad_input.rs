@@ -125,8 +125,28 @@ fn non_positive_stress_in_log_fit() {
             value: -1e-3
         })
     );
-    // The same data are fine with absolute residuals.
-    assert!(fit_curve(&HerschelBulkley, &d, &FitOptions::default()).is_ok());
+    // A flow curve's stresses are positive: with absolute residuals too.
+    assert_eq!(
+        fit_curve(&HerschelBulkley, &d, &FitOptions::default()),
+        Err(ModelError::NonPositive {
+            index: 2,
+            field: "y",
+            value: -1e-3
+        })
+    );
+}
+
+#[test]
+fn stresses_at_fewer_rates_than_parameters() {
+    // Four stresses at one rate fix no flow index.
+    let d = CurveData::new(vec![1e-3; 4], vec![1.0, 1.1, 0.9, 1.05], None).unwrap();
+    assert_eq!(
+        fit_curve(&HerschelBulkley, &d, &FitOptions::default()),
+        Err(ModelError::TooFewDistinct {
+            distinct: 1,
+            params: 3
+        })
+    );
 }
 
 #[test]
