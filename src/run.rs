@@ -698,8 +698,8 @@ pub fn resume(dir: &Path, progress: &mut dyn FnMut(Progress)) -> Result<RunOutco
     })?;
     verify_checkpoint(dir, &cp)?;
     // The performance fields of config.ron take effect.
-    if let Ok(written) = read(&dir.join(CONFIG_FILE))
-        .and_then(|t| RunConfig::from_ron(&t).map_err(|e| Error::Config(e)))
+    if let Ok(written) =
+        read(&dir.join(CONFIG_FILE)).and_then(|t| RunConfig::from_ron(&t).map_err(Error::Config))
     {
         cp.config.integrator.threads = written.integrator.threads;
         cp.config.integrator.skin = written.integrator.skin;
