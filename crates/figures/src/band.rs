@@ -415,8 +415,13 @@ impl Paint for SpaceTime<'_> {
         let x_edges = cell_edges(&strains);
         let mut cells = Vec::new();
         let (mut ylo, mut yhi) = (f64::INFINITY, f64::NEG_INFINITY);
-        let g = self.reference.rate();
         for (k, f) in self.frames.iter().enumerate() {
+            // Each frame against its own imposed rate (a protocol's stages
+            // impose different ones), else against the run's.
+            let g = f
+                .reference
+                .filter(|r| r.is_finite() && *r > 0.0)
+                .unwrap_or(self.reference.rate());
             let ys: Vec<f64> = f.slabs.iter().map(|s| s.0).collect();
             let y_edges = cell_edges(&ys);
             for (j, &(_, rate)) in f.slabs.iter().enumerate() {
@@ -478,7 +483,17 @@ impl Paint for SpaceTime<'_> {
         cb.configure_mesh()
             .disable_mesh()
             .disable_x_axis()
-            .y_desc(self.reference.axis_label())
+            .y_desc(
+                if self
+                    .frames
+                    .iter()
+                    .all(|f| f.reference.is_some_and(|r| r > 0.0))
+                {
+                    "γ̇(y) / the frame's imposed γ̇".to_owned()
+                } else {
+                    self.reference.axis_label()
+                },
+            )
             .axis_desc_style((FONT, 15))
             .label_style((FONT, 15))
             .y_label_formatter(&fmt)

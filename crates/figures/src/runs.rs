@@ -161,23 +161,29 @@ pub fn read_profile(path: &Path) -> Result<Vec<SlabAverage>, FigureError> {
 pub struct Frame {
     /// Strain of the frame.
     pub strain: f64,
+    /// The frame's imposed rate (`reference_rate` of `profiles.csv`), if
+    /// the file has it.
+    pub reference: Option<f64>,
     /// `(y, shear_rate)` per slab, sorted by `y`.
     pub slabs: Vec<(f64, f64)>,
 }
 
-/// Reads `profiles.csv` (needs `strain`, `y`, `shear_rate`): consecutive
-/// rows with one strain make a frame.
+/// Reads `profiles.csv` (needs `strain`, `y`, `shear_rate`; reads
+/// `reference_rate` when there is one): consecutive rows with one strain
+/// make a frame.
 pub fn read_frames(path: &Path) -> Result<Vec<Frame>, FigureError> {
     let csv = Csv::read(path)?;
     let strain = csv.column("strain")?;
     let y = csv.column("y")?;
     let rate = csv.column("shear_rate")?;
+    let reference = csv.optional("reference_rate");
     let mut frames: Vec<Frame> = Vec::new();
     for k in 0..strain.len() {
         match frames.last_mut() {
             Some(f) if f.strain == strain[k] => f.slabs.push((y[k], rate[k])),
             _ => frames.push(Frame {
                 strain: strain[k],
+                reference: reference.as_ref().map(|r| r[k]),
                 slabs: vec![(y[k], rate[k])],
             }),
         }

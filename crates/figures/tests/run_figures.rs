@@ -387,3 +387,30 @@ fn stress_control_without_table_and_errors() {
     // Left in place when an assertion fails, for a look.
     let _ = std::fs::remove_dir_all(&root);
 }
+
+#[test]
+fn frames_carry_their_own_reference_rate_when_the_file_has_one() {
+    let dir = scratch("frame-reference");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("profiles.csv");
+    std::fs::write(
+        &path,
+        "strain,time,slab,y,disks,area_fraction,velocity_x,shear_rate,z,z_contact,sigma,reference_rate\n\
+         0.1,10,0,1,5,0.8,0,1e-2,4,3.9,1e-3,1e-2\n0.1,10,1,3,5,0.8,0,1e-2,4,3.9,1e-3,1e-2\n\
+         0.2,20,0,1,5,0.8,0,2e-5,4,3.9,1e-3,2e-5\n0.2,20,1,3,5,0.8,0,2e-5,4,3.9,1e-3,2e-5\n",
+    )
+    .unwrap();
+    let frames = runs::read_frames(&path).unwrap();
+    let refs: Vec<Option<f64>> = frames.iter().map(|f| f.reference).collect();
+    assert_eq!(refs, [Some(1e-2), Some(2e-5)]);
+    // Without the column the frames have none (files of older runs).
+    let old = profiles_csv(2);
+    std::fs::write(&path, old).unwrap();
+    assert!(
+        runs::read_frames(&path)
+            .unwrap()
+            .iter()
+            .all(|f| f.reference.is_none())
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

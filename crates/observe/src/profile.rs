@@ -196,8 +196,7 @@ pub(crate) fn estimate(values: &[f64], blocks: usize) -> Estimate {
 
 impl ProfileFrame {
     /// Column names of [`csv_rows`](Self::csv_rows).
-    pub const CSV_HEADER: &str =
-        "strain,time,slab,y,disks,area_fraction,velocity_x,shear_rate,z,z_contact,sigma";
+    pub const CSV_HEADER: &str = "strain,time,slab,y,disks,area_fraction,velocity_x,shear_rate,z,z_contact,sigma,reference_rate";
 
     /// One CSV line per slab (no header; columns of
     /// [`CSV_HEADER`](Self::CSV_HEADER)).
@@ -205,7 +204,7 @@ impl ProfileFrame {
         let mut out = String::new();
         for (k, s) in self.slabs.iter().enumerate() {
             out.push_str(&format!(
-                "{:e},{:e},{k},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}\n",
+                "{:e},{:e},{k},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}\n",
                 self.strain,
                 self.time,
                 s.y,
@@ -215,7 +214,8 @@ impl ProfileFrame {
                 s.shear_rate,
                 s.z,
                 s.z_contact,
-                s.sigma
+                s.sigma,
+                self.reference_rate
             ));
         }
         out

@@ -195,7 +195,7 @@ fn csv_headers_are_exact_and_missing_errors_read_nan() {
     );
     assert_eq!(
         ProfileFrame::CSV_HEADER,
-        "strain,time,slab,y,disks,area_fraction,velocity_x,shear_rate,z,z_contact,sigma"
+        "strain,time,slab,y,disks,area_fraction,velocity_x,shear_rate,z,z_contact,sigma,reference_rate"
     );
     assert_eq!(prof.close_frame(0.0, 0.0, true), None);
     for k in 0..4 {
