@@ -107,9 +107,17 @@ fn run_command(command: Command) -> Result<()> {
             }
             eprintln!("run folder: {}", dir.display());
             let e = config.estimate();
+            let seconds = e.core_hours * 3600.0;
+            let cost = if seconds < 120.0 {
+                format!("{seconds:.0} core-seconds")
+            } else if seconds < 7200.0 {
+                format!("{:.0} core-minutes", seconds / 60.0)
+            } else {
+                format!("{:.1} core-hours", e.core_hours)
+            };
             eprintln!(
-                "{} disks, {} steps, {} samples: about {:.2} core-hours at 40 ns per atom-step",
-                config.system.n, e.steps, e.samples, e.core_hours
+                "{} disks, {} steps, {} samples: about {cost} at 40 ns per atom-step",
+                config.system.n, e.steps, e.samples
             );
             let rounded = config.sample_strain();
             if config.stages.is_empty()
