@@ -196,10 +196,23 @@ pub fn draw_band_figures(run_dir: &Path, out: &Path) -> Result<Report, FigureErr
         path: out.to_owned(),
         source,
     })?;
-    let local: Vec<f64> = match (&run.profile, &run.frames) {
-        (Some(p), _) => p.iter().map(|s| s.shear_rate.0).collect(),
-        (None, Some(f)) => f.iter().flat_map(|f| f.slabs.iter().map(|s| s.1)).collect(),
-        (None, None) => Vec::new(),
+    // The window's local rates, or (a run still in its transient, whose
+    // window average is empty) those of every frame so far.
+    let window_rates: Vec<f64> = run
+        .profile
+        .iter()
+        .flatten()
+        .map(|s| s.shear_rate.0)
+        .filter(|g| g.is_finite())
+        .collect();
+    let local: Vec<f64> = if window_rates.is_empty() {
+        run.frames
+            .iter()
+            .flatten()
+            .flat_map(|f| f.slabs.iter().map(|s| s.1))
+            .collect()
+    } else {
+        window_rates
     };
     let reference = reference_rate(
         run.summary.as_ref(),
@@ -237,6 +250,15 @@ pub fn draw_band_figures(run_dir: &Path, out: &Path) -> Result<Report, FigureErr
             name: FIGURES[0],
             reason: "no reference rate".into(),
         }),
+        (Some(p), Some(_)) if !p.iter().any(|s| s.shear_rate.0.is_finite()) => {
+            skipped.push(Skipped {
+                name: FIGURES[0],
+                reason: format!(
+                    "{} holds no window frame yet (a run still in its transient)",
+                    crate::runs::PROFILE_FILE
+                ),
+            })
+        }
         (Some(p), Some(r)) => {
             let panels = band_panels(p, r, z);
             let title = format!("Shear band: {title}");

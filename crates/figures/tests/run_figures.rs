@@ -167,6 +167,30 @@ fn a_running_run_without_summary_uses_the_profile_mean() {
 }
 
 #[test]
+fn a_run_in_its_transient_draws_the_space_time_picture_from_its_frames() {
+    let dir = scratch("transient");
+    // The window average is empty (NaN) until the transient ends.
+    write(
+        &dir,
+        runs::PROFILE_FILE,
+        "slab,y,disks,disks_err,area_fraction,area_fraction_err,velocity_x,velocity_x_err,shear_rate,shear_rate_err,z,z_err,z_contact,z_contact_err,sigma,sigma_err\n\
+         0,1,NaN,NaN,NaN,NaN,NaN,NaN,NaN,NaN,NaN,NaN,NaN,NaN,NaN,NaN\n\
+         1,3,NaN,NaN,NaN,NaN,NaN,NaN,NaN,NaN,NaN,NaN,NaN,NaN,NaN,NaN\n",
+    );
+    write(&dir, runs::PROFILES_FILE, &profiles_csv(8));
+    let report = draw_band_figures(&dir, &dir.join("figures")).unwrap();
+    let drawn: Vec<&str> = report.drawn.iter().map(|d| d.name).collect();
+    assert_eq!(drawn, [band::FIGURES[1]]);
+    assert_eq!(report.skipped[0].name, band::FIGURES[0]);
+    assert!(
+        report.skipped[0].reason.contains("transient"),
+        "{:?}",
+        report.skipped
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn a_folder_without_profiles_is_an_error() {
     let dir = scratch("empty");
     let e = draw_band_figures(&dir, &dir.join("figures")).unwrap_err();
