@@ -742,12 +742,14 @@ fn apply_drive(config: &RunConfig, sim: &mut Simulation, step: u64) -> Result<()
     let Some(seg) = config.schedule().into_iter().find(|s| s.holds(step)) else {
         return Ok(());
     };
-    let particles = sim.dynamics().particles().clone();
-    if let Some(walls) = sim.dynamics_mut().walls_mut() {
-        let drive = config.wall_drive(seg.drive, walls, &particles);
-        if walls.drive() != drive {
-            walls.set_drive(drive)?;
-        }
+    let Some(now) = sim.dynamics().snapshot().walls else {
+        return Ok(());
+    };
+    let drive = config.wall_drive(seg.drive, &now, sim.dynamics().particles());
+    if now.drive() != drive
+        && let Some(walls) = sim.dynamics_mut().walls_mut()
+    {
+        walls.set_drive(drive)?;
     }
     Ok(())
 }
