@@ -20,12 +20,15 @@
 
 #![warn(missing_docs)]
 
+mod assemble;
+mod checkpoint;
 pub mod config;
 mod error;
 mod packing;
 pub mod protocol;
 pub mod run;
 mod simulation;
+mod summary;
 pub mod walls;
 
 pub use config::RunConfig;

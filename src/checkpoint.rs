@@ -1,0 +1,131 @@
+//! The checkpoint of a run folder and the checks that it belongs there.
+
+use crate::Error;
+use crate::config::RunConfig;
+use crate::run::{CHECKPOINT_FILE, CONFIG_FILE};
+use rheodisk_integrate::StepInfo;
+use rheodisk_observe::{Profile, Sample};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Everything needed to continue a run exactly.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Checkpoint {
+    /// The resolved configuration.
+    pub config: RunConfig,
+    /// The integrator state.
+    pub state: serde_json::Value,
+    /// Samples so far.
+    pub samples: Vec<Sample>,
+    /// Wall time spent so far, seconds.
+    pub wall_seconds: f64,
+    /// Local profiles accumulated so far over the window.
+    #[serde(default)]
+    pub profile: Option<Profile>,
+    /// Box strain of the state the run started from ([`crate::run::start_from_state`]);
+    /// sample strains and the averaging window are measured from it.
+    #[serde(default)]
+    pub strain_origin: f64,
+    /// The stage of each sample (empty for a run without stages).
+    #[serde(default)]
+    pub sample_stages: Vec<u32>,
+    /// Length of `profiles.csv` in bytes when the checkpoint was written:
+    /// a resumed run cuts the file back to it.
+    #[serde(default)]
+    pub profiles_bytes: u64,
+    /// Checksum of `state` ([`state_checksum`]), verified on resume.
+    #[serde(default)]
+    pub state_checksum: Option<String>,
+    /// Work counters of the run's earlier segments (before the last resume).
+    #[serde(default)]
+    pub counters_before: StepInfo,
+}
+
+/// FNV-1a (64 bit) of the state's JSON text, as hex: tells a checkpoint
+/// edited or damaged since it was written.
+pub fn state_checksum(state: &serde_json::Value) -> String {
+    let text = serde_json::to_string(state).expect("a state serialises");
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in text.bytes() {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+/// The paths where two JSON values differ, with both values (`a` first).
+fn differences(path: &str, a: &serde_json::Value, b: &serde_json::Value, out: &mut Vec<String>) {
+    use serde_json::Value;
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) => {
+            let keys: std::collections::BTreeSet<&String> = x.keys().chain(y.keys()).collect();
+            for k in keys {
+                let null = Value::Null;
+                let sub = if path.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{path}.{k}")
+                };
+                differences(
+                    &sub,
+                    x.get(k).unwrap_or(&null),
+                    y.get(k).unwrap_or(&null),
+                    out,
+                );
+            }
+        }
+        _ if a != b => out.push(format!("{path} = {a} in config.ron, {b} in the checkpoint")),
+        _ => {}
+    }
+}
+
+/// Fields of `config.ron` that may be edited between a checkpoint and its
+/// resume: they change how fast a run goes, never its bits.
+pub const PERFORMANCE_FIELDS: [&str; 3] = [
+    "integrator.threads",
+    "integrator.skin",
+    "integrator.active_skin",
+];
+
+/// Checks that a checkpoint belongs to the folder it is in: its state
+/// matches its checksum, and the folder's `config.ron` is the run it holds.
+pub(crate) fn verify_checkpoint(dir: &Path, cp: &Checkpoint) -> Result<(), Error> {
+    let path = dir.join(CHECKPOINT_FILE);
+    if let Some(sum) = &cp.state_checksum
+        && *sum != state_checksum(&cp.state)
+    {
+        return Err(Error::Format {
+            path,
+            message: "the state does not match its checksum: the checkpoint was edited or damaged since it was written (start the run again)".into(),
+        });
+    }
+    let config_path = dir.join(CONFIG_FILE);
+    if let Ok(text) = std::fs::read_to_string(&config_path) {
+        let written = RunConfig::from_ron(&text).map_err(|e| Error::Format {
+            path: config_path.clone(),
+            message: e.to_string(),
+        })?;
+        let strip = |c: &RunConfig| {
+            let mut c = c.clone();
+            c.program_version = None;
+            serde_json::to_value(c).expect("a configuration serialises")
+        };
+        let mut diff = Vec::new();
+        differences("", &strip(&written), &strip(&cp.config), &mut diff);
+        diff.retain(|d| {
+            !PERFORMANCE_FIELDS
+                .iter()
+                .any(|f| d.starts_with(&format!("{f} =")))
+        });
+        if !diff.is_empty() {
+            return Err(Error::Format {
+                path: config_path,
+                message: format!(
+                    "differs from the run its checkpoint holds: {} (undo the edit to resume, or start a new run in another folder)",
+                    diff.join("; ")
+                ),
+            });
+        }
+    }
+    Ok(())
+}
