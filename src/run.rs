@@ -12,7 +12,7 @@
 //! DIR/checkpoint.json   exact state; `resume` continues bit for bit
 //! ```
 
-use crate::config::{BoundarySpec, RunConfig};
+use crate::config::{BoundarySpec, Drive, RunConfig};
 use crate::{Error, Simulation};
 use rheodisk_boundary::Walls;
 use rheodisk_integrate::{Particles, StepInfo};
@@ -210,9 +210,8 @@ pub fn start_from_state(
         }
     }
     let resolved = prepare(config, dir)?;
-    let mut sim = resolved.simulation(Some(state))?;
+    let sim = resolved.simulation(Some(state))?;
     let origin = sim.dynamics().strain();
-    apply_drive(&resolved, &mut sim, 1)?;
     let profile = fresh_profile(&resolved);
     execute(
         resolved,
@@ -275,16 +274,13 @@ struct Resumed {
     counters_before: StepInfo,
 }
 
-/// Sets the walls' drive to that of the stage holding step `step` (a
-/// no-op when it has it already, or without walls).
-fn apply_drive(config: &RunConfig, sim: &mut Simulation, step: u64) -> Result<(), Error> {
-    let Some(seg) = config.schedule().into_iter().find(|s| s.holds(step)) else {
-        return Ok(());
-    };
+/// Sets the walls' drive to `drive` (a stage's; a no-op when they have it
+/// already, or without walls).
+fn apply_drive(config: &RunConfig, sim: &mut Simulation, drive: Drive) -> Result<(), Error> {
     let Some(now) = sim.dynamics().snapshot().walls else {
         return Ok(());
     };
-    let drive = config.wall_drive(seg.drive, &now, sim.dynamics().particles());
+    let drive = config.wall_drive(drive, &now, sim.dynamics().particles());
     if now.drive() != drive
         && let Some(walls) = sim.dynamics_mut().walls_mut()
     {
@@ -421,12 +417,12 @@ fn execute(
     };
     while sim.dynamics().steps() < total {
         let now = sim.dynamics().steps();
-        apply_drive(&config, &mut sim, now + 1)?;
         let stage = schedule
             .iter()
             .find(|s| s.holds(now + 1))
             .copied()
             .expect("a step inside the schedule");
+        apply_drive(&config, &mut sim, stage.drive)?;
         let chunk = (per_sample * samples_per_checkpoint).min(stage.end - now);
         let transient = config.run.transient;
         let mut rows = String::new();
@@ -497,7 +493,8 @@ fn execute(
             })
             .map(|(_, (s, _))| s)
             .collect();
-        Summary::from_window(&config, &window, steps, info, wall)
+        let walls = sim.dynamics().snapshot().walls;
+        Summary::from_window(&config, &window, steps, info, wall, walls.as_ref())
     } else {
         Summary::from_samples(&config, &samples, steps, info, wall)
     }
@@ -508,10 +505,6 @@ fn execute(
             "small enough for two samples per block in the window (the last stage's second half in a run with stages)",
         )
     })?;
-    let snapshot = sim.dynamics().snapshot();
-    if let (Some(w), Some(ws)) = (snapshot.walls, summary.walls.as_mut()) {
-        ws.l_y = w.l_y();
-    }
     summary.stages = stage_summaries(&schedule, &samples, &sample_stages, staged);
     summary.band = profile.as_ref().and_then(|p| p.band(blocks));
     write_atomic(

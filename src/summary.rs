@@ -1,7 +1,8 @@
 //! The steady-state summary of a run (`summary.json`): means with
 //! block-average errors over the window, the walls' and the stages'.
 
-use crate::config::{BoundarySpec, Drive, RunConfig};
+use crate::config::{Drive, RunConfig};
+use rheodisk_boundary::Walls;
 use rheodisk_integrate::StepInfo;
 use rheodisk_observe::{Band, Estimate, Sample, WallSample, block_average};
 use rheodisk_potential::PotentialSpec;
@@ -127,16 +128,18 @@ impl Summary {
             .iter()
             .filter(|s| s.strain >= config.run.transient - 1e-9)
             .collect();
-        Self::from_window(config, &window, steps, info, wall_seconds)
+        Self::from_window(config, &window, steps, info, wall_seconds, None)
     }
 
-    /// Steady-state averages over the samples of `window`.
+    /// Steady-state averages over the samples of `window`, with the walls'
+    /// means when the run has `walls` (the box at its end).
     pub fn from_window(
         config: &RunConfig,
         window: &[&Sample],
         steps: u64,
         info: StepInfo,
         wall_seconds: f64,
+        walls: Option<&Walls>,
     ) -> Option<Self> {
         let blocks = config.run.blocks;
         let est = |f: fn(&Sample) -> f64| {
@@ -149,14 +152,14 @@ impl Summary {
             PotentialSpec::HarmonicAttractive { u, .. } => u,
             PotentialSpec::Hertzian { .. } => 0.0,
         };
-        let walls = match config.boundary {
-            BoundarySpec::LeesEdwards => None,
-            BoundarySpec::Walls { .. } => Some(WallSummary {
+        let walls = match walls {
+            None => None,
+            Some(w) => Some(WallSummary {
                 gammadot_w: est(|s| s.walls.gammadot_w)?,
                 sigma_wall: est(|s| s.walls.sigma_wall)?,
                 force_bottom: est(|s| s.walls.force_bottom)?,
                 force_top: est(|s| s.walls.force_top)?,
-                l_y: 0.0,
+                l_y: w.l_y(),
             }),
         };
         Some(Self {
