@@ -39,6 +39,10 @@ pub struct Checkpoint {
     /// Work counters of the run's earlier segments (before the last resume).
     #[serde(default)]
     pub counters_before: StepInfo,
+    /// Frames in the trajectory file when the checkpoint was written: a
+    /// resumed run cuts the file back to them.
+    #[serde(default)]
+    pub trajectory_frames: u64,
 }
 
 /// FNV-1a (64 bit) of the state's JSON text, as hex: tells a checkpoint

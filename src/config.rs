@@ -43,6 +43,9 @@ pub struct RunConfig {
     /// Start from the final state of another run folder (its checkpoint)
     /// instead of a fresh packing; the folder is recorded here as given.
     pub start: Option<String>,
+    /// The frame of a trajectory `start` begins from (negative: from the
+    /// end; `None`: the last); the resolved file records the index.
+    pub start_frame: Option<i64>,
     /// Program version that wrote this file (filled in when resolved).
     pub program_version: Option<String>,
 }
@@ -111,6 +114,7 @@ impl Default for RunConfig {
             boundary: BoundarySpec::LeesEdwards,
             stages: Vec::new(),
             start: None,
+            start_frame: None,
             program_version: None,
         }
     }
@@ -227,6 +231,9 @@ pub struct RunSpec {
     /// Strain between the time-resolved profiles of `profiles.csv`
     /// (`None`: a quarter of `checkpoint_every`); at least `sample_every`.
     pub profile_every: Option<f64>,
+    /// A trajectory file of frames every `every` of strain
+    /// (`Some((every: 0.05, format: Gsd))`; see [`crate::trajectory`]).
+    pub trajectory: Option<crate::trajectory::TrajectorySpec>,
 }
 
 impl Default for RunSpec {
@@ -239,6 +246,7 @@ impl Default for RunSpec {
             checkpoint_every: 1.0,
             profile_slabs: None,
             profile_every: None,
+            trajectory: None,
         }
     }
 }
@@ -341,11 +349,18 @@ impl RunConfig {
         } else {
             self.schedule_steps()
         };
+        let strain = steps as f64 * self.shear_rate * self.integrator.dt;
+        let trajectory_bytes = self.run.trajectory.map_or(0.0, |t| {
+            (strain / t.every).floor()
+                * self.system.n as f64
+                * crate::trajectory::BYTES_PER_DISK_FRAME
+        });
         Estimate {
             memory_bytes: self.system.n as f64 * BYTES_PER_DISK,
             steps,
             samples: steps / self.steps_per_sample().max(1),
             core_hours: steps as f64 * self.system.n as f64 * 40e-9 / 3600.0,
+            trajectory_bytes,
         }
     }
 
@@ -523,6 +538,9 @@ impl RunConfig {
                 format!("finite and >= run.sample_every = {}", r.sample_every),
             ));
         }
+        if let Some(t) = &r.trajectory {
+            t.validate(r.sample_every)?;
+        }
         self.validate_protocol()?;
         self.validate_resources()?;
         if let Some(f) = &self.relax {
@@ -543,6 +561,8 @@ pub const BYTES_PER_DISK: f64 = 2000.0;
 pub const MAX_STEPS: u64 = 1_000_000_000_000;
 /// Most samples a run may keep (the time series lives in the checkpoint).
 pub const MAX_SAMPLES: u64 = 2_000_000;
+/// Largest trajectory file a run may write, bytes (100 GB).
+pub const MAX_TRAJECTORY_BYTES: f64 = 1e11;
 
 /// The cost of a run, estimated from its configuration.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -556,6 +576,8 @@ pub struct Estimate {
     /// Core-hours at 40 ns per atom-step (the default scheme on an AMD
     /// EPYC Zen 1 core).
     pub core_hours: f64,
+    /// Size of the trajectory file, bytes (0 without one).
+    pub trajectory_bytes: f64,
 }
 
 /// Memory available to a new process (Linux `MemAvailable`), bytes.
@@ -607,6 +629,20 @@ impl RunConfig {
                 format!(
                     "at most {MAX_SAMPLES} samples in a run (the time series lives in the checkpoint): this one takes {}",
                     e.samples
+                ),
+            ));
+        }
+        if let Some(t) = &self.run.trajectory
+            && e.trajectory_bytes > MAX_TRAJECTORY_BYTES
+        {
+            return Err(E::out_of_range(
+                "run.trajectory.every",
+                t.every,
+                format!(
+                    "a trajectory of at most {:.0} GB: this one is about {:.1} GB ({} B a disk and frame)",
+                    MAX_TRAJECTORY_BYTES / 1e9,
+                    e.trajectory_bytes / 1e9,
+                    crate::trajectory::BYTES_PER_DISK_FRAME
                 ),
             ));
         }

@@ -29,6 +29,7 @@ pub mod protocol;
 pub mod run;
 mod simulation;
 mod summary;
+pub mod trajectory;
 pub mod walls;
 
 pub use config::RunConfig;
@@ -49,6 +50,7 @@ pub use rheodisk_integrate::{
 pub use rheodisk_neighbour::{self as neighbour, NeighbourList};
 pub use rheodisk_observe::{self as observe, Estimate, Observer, Sample, Snapshot, Thermo};
 pub use rheodisk_potential::{self as potential, HarmonicAttractive, Hertzian, PairPotential};
+pub use rheodisk_traj as traj;
 
 /// Version of the program, written into every resolved configuration.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");

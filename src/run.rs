@@ -9,6 +9,8 @@
 //!                       errors (when `run.profile_slabs` is set)
 //! DIR/profiles.csv      the same per frame of `run.profile_every`, appended
 //!                       as they come (long format: strain, slab, fields)
+//! DIR/trajectory.gsd    frames every `run.trajectory.every` (or
+//!                       trajectory.xyz; see `crate::trajectory`)
 //! DIR/checkpoint.json   exact state; `resume` continues bit for bit
 //! ```
 
@@ -37,6 +39,7 @@ use crate::checkpoint::verify_checkpoint;
 pub use crate::checkpoint::{Checkpoint, PERFORMANCE_FIELDS, state_checksum};
 use crate::summary::stage_summaries;
 pub use crate::summary::{StageSummary, Summary, WallSummary};
+use crate::trajectory::{StartFrom, TrajectoryFile};
 
 /// Progress of a run, reported after every sample.
 #[derive(Debug, Clone, Copy)]
@@ -118,8 +121,9 @@ pub struct RunOutcome {
 }
 
 /// Starts a run of `config` in `dir` (created if needed) and runs it to the
-/// end; from the final state of the run folder `config.start` if it is set
-/// (as [`start_from_state`]).
+/// end; from what `config.start` names if it is set: the final state of a
+/// run folder (as [`start_from_state`]), or a frame of a trajectory or a
+/// LAMMPS data file ([`crate::trajectory::read_start`]).
 pub fn start(
     config: &RunConfig,
     dir: &Path,
@@ -127,8 +131,17 @@ pub fn start(
 ) -> Result<RunOutcome, Error> {
     if let Some(from) = &config.start {
         config.validate()?;
-        let state = final_state(Path::new(from))?;
-        return start_from_state(config, dir, state, progress);
+        return match crate::trajectory::read_start(from, config.start_frame)? {
+            StartFrom::Folder(folder) => {
+                let state = final_state(&folder)?;
+                start_from_state(config, dir, state, progress)
+            }
+            StartFrom::File { index, frame } => {
+                let resolved = crate::trajectory::resolve_from_frame(config, &frame, index)?;
+                let state = crate::trajectory::state_of_frame(&resolved, &frame)?;
+                start_from_state(&resolved, dir, state, progress)
+            }
+        };
     }
     let resolved = prepare(config, dir)?;
     let sim = resolved.simulation(None)?;
@@ -253,6 +266,7 @@ pub fn resume(dir: &Path, progress: &mut dyn FnMut(Progress)) -> Result<RunOutco
             strain_origin: cp.strain_origin,
             profiles_bytes: Some(cp.profiles_bytes),
             counters_before: cp.counters_before,
+            trajectory_frames: Some(cp.trajectory_frames),
         },
         cp.profile,
         cp.wall_seconds,
@@ -272,6 +286,8 @@ struct Resumed {
     profiles_bytes: Option<u64>,
     /// Work counters of the earlier segments.
     counters_before: StepInfo,
+    /// Frames the trajectory had at the checkpoint (`None`: a fresh file).
+    trajectory_frames: Option<u64>,
 }
 
 /// Sets the walls' drive to `drive` (a stage's; a no-op when they have it
@@ -343,6 +359,7 @@ fn execute(
         strain_origin,
         profiles_bytes,
         counters_before,
+        trajectory_frames,
     } = resumed;
     // Work counters over the whole run, earlier segments included.
     let counters = |sim: &Simulation| {
@@ -382,12 +399,21 @@ fn execute(
         Some(_) => open_profiles(&profiles_path, profiles_bytes)?,
         None => 0,
     };
+    let mut trajectory = match &config.run.trajectory {
+        Some(spec) => Some((
+            TrajectoryFile::open(dir, spec, trajectory_frames)?,
+            per_sample * ((spec.every / config.run.sample_every).round() as u64).max(1),
+            spec.contacts,
+        )),
+        None => None,
+    };
     let blocks = config.run.blocks;
     let save = |sim: &Simulation,
                 samples: &[Sample],
                 stages: &[u32],
                 profile: &Option<Profile>,
                 profiles_len: u64,
+                trajectory_frames: u64,
                 wall: f64|
      -> Result<(), Error> {
         if let Some(p) = profile {
@@ -405,6 +431,7 @@ fn execute(
             strain_origin,
             sample_stages: stages.to_vec(),
             profiles_bytes: profiles_len,
+            trajectory_frames,
         };
         write_atomic(
             &dir.join(CHECKPOINT_FILE),
@@ -426,7 +453,15 @@ fn execute(
         let chunk = (per_sample * samples_per_checkpoint).min(stage.end - now);
         let transient = config.run.transient;
         let mut rows = String::new();
+        let mut written: Result<(), Error> = Ok(());
         let mut on_sample = |s: &Snapshot<'_>| {
+            if let Some((file, every, contacts)) = trajectory.as_mut()
+                && s.step.is_multiple_of(*every)
+                && written.is_ok()
+            {
+                let frame = crate::trajectory::frame_of(s, &config, strain_origin, *contacts);
+                written = file.write(&frame);
+            }
             let mut sample = Sample::from_snapshot(s);
             sample.strain -= strain_origin;
             samples.push(sample);
@@ -460,6 +495,7 @@ fn execute(
             append(&profiles_path, &rows)?;
             profiles_len += rows.len() as u64;
         }
+        let outcome = outcome.and(written);
         if let Err(e) = outcome {
             // Keep what was computed: the time series up to the failure.
             write_atomic(
@@ -477,6 +513,7 @@ fn execute(
             &sample_stages,
             &profile,
             profiles_len,
+            trajectory.as_ref().map_or(0, |t| t.0.frames()),
             wall_before + clock.elapsed().as_secs_f64(),
         )?;
     }

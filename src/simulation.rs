@@ -60,6 +60,7 @@ where
             flow_range: walls.map_or((0.0, s.boundary.ly()), |w| (w.bottom(), w.top())),
             walls,
             particles: &s.particles,
+            force: &s.force,
             sums: self.pair_sums(),
             pairs: self,
         }

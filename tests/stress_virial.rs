@@ -112,6 +112,7 @@ fn snapshot_sample(p: &Particles, b: &LeesEdwards, sums: &PairSums) -> Sample {
         flow_range: (0.0, b.ly()),
         walls: None,
         particles: p,
+        force: &[],
         sums,
         pairs: &(),
     })

@@ -67,6 +67,7 @@ fn lees_edwards(n: usize, u: f64, rate: f64) -> RunConfig {
             checkpoint_every: 1.0,
             profile_slabs: Some(8),
             profile_every: Some(0.1),
+            trajectory: None,
         },
         ..RunConfig::default()
     }

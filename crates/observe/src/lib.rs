@@ -45,6 +45,10 @@ pub struct Snapshot<'a> {
     /// The disks (peculiar velocities; lab-frame between walls, where the
     /// streaming rate is zero). [`Particles::wall`] tags the wall disks.
     pub particles: &'a Particles,
+    /// Force on each disk from the step's evaluation, as the integrator
+    /// keeps it for the next step (the total force; the conservative force
+    /// alone under the pairwise split; empty when not known).
+    pub force: &'a [rheodisk_boundary::Vec2],
     /// Pair sums of this step's force evaluation.
     pub sums: &'a PairSums,
     /// The interacting pairs with their forces, for observers that resolve

@@ -51,6 +51,7 @@ fn snapshot<'a>(
         flow_range,
         walls,
         particles: p,
+        force: &[],
         sums,
         pairs,
     }
