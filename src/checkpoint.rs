@@ -94,6 +94,16 @@ pub const PERFORMANCE_FIELDS: [&str; 3] = [
 /// Checks that a checkpoint belongs to the folder it is in: its state
 /// matches its checksum, and the folder's `config.ron` is the run it holds.
 pub(crate) fn verify_checkpoint(dir: &Path, cp: &Checkpoint) -> Result<(), Error> {
+    verify_checkpoint_allowing(dir, cp, &[])
+}
+
+/// [`verify_checkpoint`], with the fields `allowed` (besides
+/// [`PERFORMANCE_FIELDS`]) free to differ.
+pub(crate) fn verify_checkpoint_allowing(
+    dir: &Path,
+    cp: &Checkpoint,
+    allowed: &[&str],
+) -> Result<(), Error> {
     let path = dir.join(CHECKPOINT_FILE);
     if let Some(sum) = &cp.state_checksum
         && *sum != state_checksum(&cp.state)
@@ -119,7 +129,8 @@ pub(crate) fn verify_checkpoint(dir: &Path, cp: &Checkpoint) -> Result<(), Error
         diff.retain(|d| {
             !PERFORMANCE_FIELDS
                 .iter()
-                .any(|f| d.starts_with(&format!("{f} =")))
+                .chain(allowed)
+                .any(|f| d.starts_with(&format!("{f} =")) || d.starts_with(&format!("{f}.")))
         });
         if !diff.is_empty() {
             return Err(Error::Format {

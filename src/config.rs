@@ -46,8 +46,24 @@ pub struct RunConfig {
     /// The frame of a trajectory `start` begins from (negative: from the
     /// end; `None`: the last); the resolved file records the index.
     pub start_frame: Option<i64>,
+    /// Extensions of the run (`rheodisk run --resume DIR --strain S`), in
+    /// order: the strain it had before each.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub history: Vec<Extension>,
     /// Program version that wrote this file (filled in when resolved).
     pub program_version: Option<String>,
+}
+
+/// One extension of a run to a longer strain.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Extension {
+    /// `run.strain` before the extension.
+    pub strain: f64,
+    /// `run.strain` after it.
+    pub to_strain: f64,
+    /// Program version that extended the run.
+    pub program_version: String,
 }
 
 /// The box of a run.
@@ -115,6 +131,7 @@ impl Default for RunConfig {
             stages: Vec::new(),
             start: None,
             start_frame: None,
+            history: Vec::new(),
             program_version: None,
         }
     }

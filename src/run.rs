@@ -35,8 +35,8 @@ pub const PROFILE_FILE: &str = "profile.csv";
 /// Time-resolved profiles, one frame every `run.profile_every`.
 pub const PROFILES_FILE: &str = "profiles.csv";
 
-use crate::checkpoint::verify_checkpoint;
 pub use crate::checkpoint::{Checkpoint, PERFORMANCE_FIELDS, state_checksum};
+use crate::checkpoint::{verify_checkpoint, verify_checkpoint_allowing};
 use crate::summary::stage_summaries;
 pub use crate::summary::{StageSummary, Summary, WallSummary};
 use crate::trajectory::{StartFrom, TrajectoryFile};
@@ -273,6 +273,79 @@ pub fn resume(dir: &Path, progress: &mut dyn FnMut(Progress)) -> Result<RunOutco
         dir,
         progress,
     )
+}
+
+/// Extends the run in `dir` (finished or not) to the total strain
+/// `strain` and continues it from its checkpoint: `run.strain` becomes
+/// `strain` in `config.ron` and the checkpoint, the extension is recorded in
+/// `history`, and the steady-state window becomes `[run.transient,
+/// strain]`. The samples so far are kept; the run goes on exactly as one
+/// started with the longer strain would have (the steps do not depend on
+/// the strain budget). Runs with `stages` are not extended this way.
+pub fn extend(
+    dir: &Path,
+    strain: f64,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<RunOutcome, Error> {
+    use crate::config::ConfigError;
+    let path = dir.join(CHECKPOINT_FILE);
+    let mut cp: Checkpoint = serde_json::from_str(&read(&path)?).map_err(|e| Error::Format {
+        path: path.clone(),
+        message: e.to_string(),
+    })?;
+    // An extension killed between its two writes left run.strain and
+    // history apart: both are written again here.
+    verify_checkpoint_allowing(dir, &cp, &["run.strain", "history"])?;
+    let before = cp.config.run.strain;
+    if !cp.config.stages.is_empty() {
+        return Err(ConfigError::out_of_range(
+            "--strain",
+            strain,
+            "a run without stages (a protocol's length is its stages'; start a new run from this one with `start`)",
+        )
+        .into());
+    }
+    let repeated = strain == before
+        && cp
+            .config
+            .history
+            .last()
+            .is_some_and(|h| h.to_strain == strain);
+    if !repeated && !(strain.is_finite() && strain > before) {
+        return Err(ConfigError::out_of_range(
+            "--strain",
+            strain,
+            format!("finite and larger than the run's strain, {before}"),
+        )
+        .into());
+    }
+    let mut config = cp.config.clone();
+    if !repeated {
+        config.run.strain = strain;
+        config.history.push(crate::config::Extension {
+            strain: before,
+            to_strain: strain,
+            program_version: crate::VERSION.to_owned(),
+        });
+    }
+    config.validate()?;
+    // The checkpoint first, then config.ron (a kill between the two is
+    // mended by extending again).
+    cp.config = config.clone();
+    write_atomic(
+        &path,
+        serde_json::to_string(&cp).expect("serialises").as_bytes(),
+    )?;
+    let mut written = config;
+    if let Ok(text) = read(&dir.join(CONFIG_FILE))
+        && let Ok(old) = RunConfig::from_ron(&text)
+    {
+        // Keep the performance fields as the folder has them.
+        written.integrator = old.integrator;
+        written.program_version = old.program_version;
+    }
+    write_atomic(&dir.join(CONFIG_FILE), written.to_ron().as_bytes())?;
+    resume(dir, progress)
 }
 
 /// What a run continues from (nothing for a fresh one).

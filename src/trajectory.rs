@@ -553,3 +553,87 @@ impl Writer {
         }
     }
 }
+
+/// The frames of a file or run folder, read lazily where the format allows.
+pub enum Frames {
+    /// A GSD trajectory, read frame by frame.
+    Gsd(rheodisk_traj::GsdReader),
+    /// Frames read whole (extended XYZ, a LAMMPS data file, a run folder's
+    /// final state).
+    List(Vec<Frame>),
+}
+
+impl Frames {
+    /// The frames of `path`: a GSD or extended-XYZ trajectory, a LAMMPS data
+    /// file, or a run folder (its trajectory when `trajectory` and the
+    /// folder has one, else its final state).
+    pub fn open(path: &Path, trajectory: bool) -> Result<Self, Error> {
+        if path.is_dir() {
+            if trajectory {
+                for format in [TrajectoryFormat::Gsd, TrajectoryFormat::Xyz] {
+                    let file = path.join(format.file_name());
+                    if file.exists() {
+                        return Self::open(&file, false);
+                    }
+                }
+            }
+            return Ok(Frames::List(vec![folder_frame(path)?]));
+        }
+        let err = |e| format_error(path, e);
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .unwrap_or("")
+            .to_ascii_lowercase();
+        Ok(match ext.as_str() {
+            "gsd" => Frames::Gsd(rheodisk_traj::GsdReader::open(path).map_err(err)?),
+            "xyz" | "extxyz" => Frames::List(rheodisk_traj::read_xyz(path).map_err(err)?),
+            _ => Frames::List(vec![
+                rheodisk_traj::read_lammps_data(path).map_err(err)?.frame,
+            ]),
+        })
+    }
+
+    /// Number of frames.
+    pub fn len(&self) -> usize {
+        match self {
+            Frames::Gsd(r) => r.len(),
+            Frames::List(v) => v.len(),
+        }
+    }
+
+    /// True without frames.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The index of frame `k` (negative: from the end), or an error naming
+    /// the range.
+    pub fn index(&self, k: i64) -> Result<usize, Error> {
+        let n = self.len() as i64;
+        let i = if k < 0 { n + k } else { k };
+        if (0..n).contains(&i) {
+            Ok(i as usize)
+        } else {
+            Err(ConfigError::out_of_range(
+                "--frame",
+                k as f64,
+                format!("a frame of the {n}: 0..{n} or -{n}..-1"),
+            )
+            .into())
+        }
+    }
+
+    /// Frame `i`.
+    pub fn frame(&self, i: usize) -> Result<Frame, Error> {
+        match self {
+            Frames::Gsd(r) => r.read_frame(i).map_err(|e| Error::Format {
+                path: "trajectory".into(),
+                message: e.to_string(),
+            }),
+            Frames::List(v) => v.get(i).cloned().ok_or_else(|| {
+                ConfigError::out_of_range("--frame", i as f64, format!("0..{}", v.len())).into()
+            }),
+        }
+    }
+}

@@ -130,3 +130,42 @@ fn resume_refuses_what_does_not_belong_and_counts_the_whole_run() {
         full.summary.refreshes
     );
 }
+
+/// `rheodisk run --resume DIR --strain S`: a finished run extended to a
+/// longer strain gives the bits of a run started with that strain, and
+/// records the extension in `config.ron`; a shorter strain is refused.
+#[test]
+fn a_finished_run_extended_gives_the_longer_run() {
+    let (a, b) = (
+        TempDir::new("checkpoint", "extend-a"),
+        TempDir::new("checkpoint", "extend-b"),
+    );
+    let short = config(100, 5);
+    let mut long = short.clone();
+    long.run.strain = 3.0;
+    run::start(&short, &a.0, &mut |_| {}).unwrap();
+    let e = run::extend(&a.0, 1.5, &mut |_| {}).unwrap_err().to_string();
+    assert!(e.contains("--strain") && e.contains("larger"), "{e}");
+    let extended = run::extend(&a.0, 3.0, &mut |_| {}).unwrap();
+    let direct = run::start(&long, &b.0, &mut |_| {}).unwrap();
+    assert_eq!(extended.samples.len(), direct.samples.len());
+    for (k, (x, y)) in extended.samples.iter().zip(&direct.samples).enumerate() {
+        assert_eq!(
+            x.values().map(f64::to_bits),
+            y.values().map(f64::to_bits),
+            "sample {k}"
+        );
+    }
+    assert_eq!(extended.summary.sigma, direct.summary.sigma);
+    assert_eq!(extended.summary.window, direct.summary.window);
+    let written =
+        RunConfig::from_ron(&std::fs::read_to_string(a.0.join(CONFIG_FILE)).unwrap()).unwrap();
+    assert_eq!(written.run.strain, 3.0);
+    assert_eq!(written.history.len(), 1);
+    assert_eq!(
+        (written.history[0].strain, written.history[0].to_strain),
+        (2.0, 3.0)
+    );
+    // The extended folder resumes as any other.
+    run::resume(&a.0, &mut |_| {}).unwrap();
+}

@@ -22,7 +22,8 @@ pub enum ColorMode {
     /// By speed `|v|` (viridis, colour bar from 0 to the largest speed or
     /// [`RenderOptions::color_range`]). Needs velocities.
     Speed,
-    /// By the non-affine x velocity `v_x - gammadot (y - L_y/2)` (diverging
+    /// By the non-affine x velocity `v_x - gammadot y` (the streaming
+    /// velocity of the lab frame, `y` from the box's bottom edge; diverging
     /// map, symmetric about 0). Needs velocities and the shear rate.
     Nonaffine,
 }

@@ -353,10 +353,7 @@ fn disk_colours(
                     .shear_rate
                     .or_else(|| frame.logged("shear_rate"))
                     .ok_or(RenderError::MissingShearRate)?;
-                let ly = frame.box_lengths.1;
-                (0..n)
-                    .map(|i| vel[i][0] - rate * (frame.pos[i][1] - 0.5 * ly))
-                    .collect()
+                (0..n).map(|i| vel[i][0] - rate * frame.pos[i][1]).collect()
             };
             let biggest = values
                 .iter()

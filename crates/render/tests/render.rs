@@ -186,11 +186,7 @@ fn nonaffine_mode_subtracts_the_shear_profile() {
     let rate = 0.5;
     f.log.push(("shear_rate".into(), rate));
     // Every disk moves with the affine profile except disk 2, 1 faster.
-    let mut v: Vec<[f64; 2]> = f
-        .pos
-        .iter()
-        .map(|p| [rate * (p[1] - 0.5 * LY), 0.0])
-        .collect();
+    let mut v: Vec<[f64; 2]> = f.pos.iter().map(|p| [rate * p[1], 0.0]).collect();
     v[2][0] += 1.0;
     f.vel = Some(v);
     let o = RenderOptions {

@@ -76,7 +76,9 @@ pub struct Frame {
     pub tilt: f64,
     /// Positions `(x, y)`, lab frame, `0 <= y < L_y`.
     pub pos: Vec<[f64; 2]>,
-    /// Lab-frame velocities (`None` when the source has none).
+    /// Lab-frame velocities, the streaming velocity `gammadot y` with `y`
+    /// from the box's bottom edge included (`None` when the source has
+    /// none).
     pub vel: Option<Vec<[f64; 2]>>,
     /// Diameters (units of `d_s`).
     pub diameter: Vec<f64>,
