@@ -311,7 +311,7 @@ pub fn extend(
             .history
             .last()
             .is_some_and(|h| h.to_strain == strain);
-    if !repeated && !(strain.is_finite() && strain > before) {
+    if !(repeated || strain.is_finite() && strain > before) {
         return Err(ConfigError::out_of_range(
             "--strain",
             strain,
