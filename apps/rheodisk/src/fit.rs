@@ -13,9 +13,11 @@
 //!   `sigma.err`, and `phi`, `u` for `--select`), or a directory: a run
 //!   folder (its `summary.json`) or a folder of runs (every `*/summary.json`).
 //!
-//! Prints the parameters with standard errors and the fit statistics, and
+//! Prints the parameters with standard errors and the fit statistics (and a
+//! `warning:` line on stderr for a fit that stalled: the solver stopped at a
+//! point that fails the stationarity test, see `rheo_models::lsq`), and
 //! with `--out DIR` writes `DIR/fit.json` (inputs, options, the full fit
-//! result and the flow-curve analysis) and `DIR/fit_curve.csv` (the model
+//! result, the flow-curve analysis and a `warnings` list) and `DIR/fit_curve.csv` (the model
 //! on a log grid over the range of the data). Both are written to a
 //! temporary file first and renamed, so a reader never sees half a file.
 
@@ -25,6 +27,7 @@ use rheo_models::curve::{CurveData, CurveModel, FitOptions, ResidualKind, fit_cu
 use rheo_models::flow::{
     curve_minimum, decreasing_branches, decreasing_branches_of_model, yield_stress_estimate,
 };
+use rheo_models::lsq::Termination;
 use rheo_models::models::model_by_name;
 use rheo_models::{FitResult, ModelError};
 use serde::Deserialize;
@@ -165,6 +168,7 @@ pub fn run(args: &FitArgs) -> Result<()> {
         .iter()
         .fold((f64::INFINITY, 0.0_f64), |(a, b), &x| (a.min(x), b.max(x)));
     let analysis = analyse(model.as_ref(), &fit, &data, lo, hi);
+    let warning = fit_warning(model.name(), &fit);
     print_fit(
         model.as_ref(),
         &fit,
@@ -173,6 +177,9 @@ pub fn run(args: &FitArgs) -> Result<()> {
         use_errors,
         &analysis,
     );
+    if let Some(w) = &warning {
+        eprintln!("warning: {w}");
+    }
 
     if let Some(out) = &args.out {
         std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
@@ -185,6 +192,7 @@ pub fn run(args: &FitArgs) -> Result<()> {
             "rate_range": [lo, hi],
             "fit": fit,
             "analysis": analysis,
+            "warnings": warning.iter().collect::<Vec<_>>(),
         });
         let text = serde_json::to_string_pretty(&json)?;
         write_atomic(&out.join("fit.json"), text.as_bytes())?;
@@ -292,6 +300,37 @@ fn analyse(
         } else {
             None
         },
+    }
+}
+
+/// The warning for a fit that did not converge (stalled, or out of
+/// iterations), or `None`.
+fn fit_warning(model: &str, fit: &FitResult) -> Option<String> {
+    let flat = fit.flat_params();
+    let plateau = if flat.is_empty() {
+        String::new()
+    } else {
+        format!(
+            "; {} do not move the residuals (a plateau)",
+            flat.join(", ")
+        )
+    };
+    match fit.termination {
+        Termination::Stalled => Some(format!(
+            "fit of {model} stalled: the solver stopped improving after {} iterations and {} restarts, \
+             the scaled gradient is {:.3e}{plateau}; the parameters are not a minimum",
+            fit.iterations, fit.restarts, fit.scaled_gradient
+        )),
+        Termination::MaxIterations => Some(format!(
+            "fit of {model} hit the iteration limit after {} iterations, \
+             the scaled gradient is {:.3e}{plateau}; the parameters are not a minimum",
+            fit.iterations, fit.scaled_gradient
+        )),
+        Termination::ZeroResidual
+        | Termination::Gradient
+        | Termination::CostChange
+        | Termination::StepSize
+        | Termination::Precision => None,
     }
 }
 
@@ -421,7 +460,7 @@ struct SummaryFile {
     u: Option<f64>,
 }
 
-fn read_summary(path: &Path) -> Result<Point> {
+pub(crate) fn read_summary(path: &Path) -> Result<Point> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     if text.trim().is_empty() {
@@ -455,7 +494,7 @@ fn read_summary(path: &Path) -> Result<Point> {
     })
 }
 
-fn read_csv(path: &Path) -> Result<Vec<Point>> {
+pub(crate) fn read_csv(path: &Path) -> Result<Vec<Point>> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let mut rdr = csv::ReaderBuilder::new()
@@ -641,4 +680,46 @@ fn check_single_curve(points: &[Point]) -> Result<()> {
         );
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rheo_models::lsq::{LeastSquaresProblem, LmOptions, levenberg_marquardt};
+
+    /// `y = a exp(-b x)` on `x = 1..10`, data from `a = 3, b = 0.5`.
+    struct Exp;
+
+    impl LeastSquaresProblem for Exp {
+        fn n_params(&self) -> usize {
+            2
+        }
+        fn n_residuals(&self) -> usize {
+            10
+        }
+        fn residuals(&self, p: &[f64], out: &mut [f64]) {
+            for (i, o) in out.iter_mut().enumerate() {
+                let x = 1.0 + i as f64;
+                *o = p[0] * (-p[1] * x).exp() - 3.0 * (-0.5 * x).exp();
+            }
+        }
+    }
+
+    #[test]
+    fn stalled_fit_gets_a_warning_and_converged_fit_none() {
+        // exp(-1000 x) vanishes on the data: without restarts the fit stalls.
+        let opts = LmOptions {
+            restarts: 0,
+            ..LmOptions::default()
+        };
+        let fit = levenberg_marquardt(&Exp, &[1.0, 1000.0], &[], &opts).unwrap();
+        let w = fit_warning("exp", &fit).expect("a warning");
+        assert!(w.starts_with("fit of exp stalled:"), "{w}");
+        assert!(w.contains("the scaled gradient is"), "{w}");
+        assert!(w.contains("p0, p1 do not move the residuals"), "{w}");
+        assert!(w.ends_with("the parameters are not a minimum"), "{w}");
+        let fit = levenberg_marquardt(&Exp, &[1.0, 0.1], &[], &LmOptions::default()).unwrap();
+        assert!(fit.converged);
+        assert_eq!(fit_warning("exp", &fit), None);
+    }
 }

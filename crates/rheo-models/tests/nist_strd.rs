@@ -8,7 +8,9 @@
 //! derivatives. The solver must reach at least 6 significant digits (log
 //! relative error, LRE) in every parameter and in the residual sum of
 //! squares, from start 1 and from start 2, with analytic and with
-//! finite-difference Jacobians (and 5 digits in the standard deviations).
+//! finite-difference Jacobians (and 5 digits in the standard deviations),
+//! and report a convergence (the end point passes the stationarity test),
+//! never `Stalled`.
 
 use faer::Mat;
 use rheo_models::lsq::{LeastSquaresProblem, LmOptions, levenberg_marquardt};
@@ -426,6 +428,20 @@ fn solve(name: &str, start: usize, analytic: bool, compensated: bool) -> (f64, f
     };
     let fit = levenberg_marquardt(&problem, &data.starts[start], &[], &LmOptions::default())
         .unwrap_or_else(|e| panic!("{name} start {}: {e}", start + 1));
+    assert!(
+        fit.converged && fit.termination.is_converged(),
+        "{name} start {}: {:?}, scaled gradient {:.2e}",
+        start + 1,
+        fit.termination,
+        fit.scaled_gradient
+    );
+    println!(
+        "{name} start {}: {:?}, scaled gradient {:.2e}, restarts {}",
+        start + 1,
+        fit.termination,
+        fit.scaled_gradient,
+        fit.restarts
+    );
     let p_digits = fit
         .params
         .iter()
