@@ -3,7 +3,8 @@
 //! stress-controlled run folders (supplemental figure 1).
 //!
 //! ```text
-//! rheodisk figures CAMPAIGN_DIR | TABLE.csv [--out DIR]     figures 1-4, fits.json
+//! rheodisk figures CAMPAIGN_DIR | TABLE.csv [--out DIR] [--residuals]
+//!                                                           figures 1-4 (PNG, SVG, CSV, .py), fits.json
 //! rheodisk figures RUN_DIR [--out DIR]                      fig5_shear_band, fig5_space_time, band.json
 //! rheodisk figures --stress RUN... [--flow-curve CAMPAIGN_DIR | TABLE.csv] [--out DIR]
 //!                                                           figS1_stress_control, stress_control.json
@@ -38,6 +39,10 @@ pub struct FiguresArgs {
     /// goes beside the --stress runs.
     #[arg(long, value_name = "TABLE", requires = "stress")]
     pub flow_curve: Option<PathBuf>,
+    /// Add a residual panel, (sigma - fit) / error, under the flow curves of
+    /// figures 1a and 1b.
+    #[arg(long)]
+    pub residuals: bool,
 }
 
 /// The table file of a campaign folder or table path.
@@ -78,7 +83,10 @@ pub fn run(args: &FiguresArgs) -> Result<()> {
                     .parent()
                     .map_or_else(|| PathBuf::from("figures"), |p| p.join("figures"))
             });
-            let report = rheodisk_figures::draw_figures(&rows, &out)
+            let options = rheodisk_figures::FigureOptions {
+                residual_panel: args.residuals,
+            };
+            let report = rheodisk_figures::draw_figures_with(&rows, &out, &options)
                 .with_context(|| format!("drawing the figures into {}", out.display()))?;
             print(&report, "fits");
         }

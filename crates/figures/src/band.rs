@@ -381,7 +381,9 @@ fn band_panels(p: &[SlabAverage], r: Reference, z: Option<(f64, &str)>) -> [Plot
             color: None,
             stroke: Stroke::Dashed,
             points: across(1.0),
+            ..Line::default()
         }],
+        ..Plot::default()
     };
     let mut z_lines = Vec::new();
     if let Some((z, from)) = z {
@@ -390,13 +392,15 @@ fn band_panels(p: &[SlabAverage], r: Reference, z: Option<(f64, &str)>) -> [Plot
             color: None,
             stroke: Stroke::Dashed,
             points: across(z),
+            ..Line::default()
         });
     }
     z_lines.push(Line {
-        label: Some("z_iso = 4".into()),
+        label: Some("z_{iso} = 4".into()),
         color: Some(7),
         stroke: Stroke::Solid,
         points: across(Z_ISO),
+        ..Line::default()
     });
     let zp = Plot {
         title: "(b) coordination number".into(),
@@ -406,6 +410,7 @@ fn band_panels(p: &[SlabAverage], r: Reference, z: Option<(f64, &str)>) -> [Plot
         y_log: false,
         series: vec![series("window mean per slab", 1, &|s| s.z)],
         lines: z_lines,
+        ..Plot::default()
     };
     let vp = Plot {
         title: "(c) velocity profile".into(),
@@ -415,6 +420,7 @@ fn band_panels(p: &[SlabAverage], r: Reference, z: Option<(f64, &str)>) -> [Plot
         y_log: false,
         series: vec![series("window mean per slab", 2, &|s| s.velocity_x)],
         lines: Vec::new(),
+        ..Plot::default()
     };
     [rate, zp, vp]
 }
@@ -427,7 +433,11 @@ struct SpaceTime<'a> {
 }
 
 impl Paint for SpaceTime<'_> {
-    fn paint<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+    fn paint<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        _raster: bool,
+    ) -> Result<(), String> {
         let e = |e: plotters::drawing::DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
         root.fill(&WHITE).map_err(e)?;
         let area = root.titled(&self.title, (FONT, 22)).map_err(e)?;

@@ -1,10 +1,14 @@
 //! A small plot description and its rendering to PNG and SVG with plotters
 //! (text in the bundled DejaVu Sans through ab_glyph: no system fonts).
+//!
+//! Labels, titles and legend texts use the markup of [`crate::text`]
+//! (`σ_y`, `d_s^2`). Axes, ticks, markers, lines and the legend are painted
+//! by [`crate::paint`]; [`crate::export`] writes the same plot as CSV and a
+//! matplotlib script.
 
 use crate::FigureError;
+use crate::paint;
 use plotters::coord::Shift;
-use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
-use plotters::element::ComposedElement;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::Once;
@@ -22,44 +26,86 @@ pub fn register_font() {
     });
 }
 
-/// Colours of the series, in order (the "tab10" palette).
-pub const PALETTE: [RGBColor; 10] = [
-    RGBColor(31, 119, 180),
-    RGBColor(255, 127, 14),
-    RGBColor(44, 160, 44),
-    RGBColor(214, 39, 40),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-    RGBColor(227, 119, 194),
-    RGBColor(127, 127, 127),
-    RGBColor(188, 189, 34),
-    RGBColor(23, 190, 207),
+/// Colours of the series, in order: Okabe & Ito's colour-blind-safe palette
+/// (blue, vermillion, bluish green, orange, reddish purple, sky blue, black,
+/// yellow).
+pub const PALETTE: [RGBColor; 8] = [
+    RGBColor(0, 114, 178),
+    RGBColor(213, 94, 0),
+    RGBColor(0, 158, 115),
+    RGBColor(230, 159, 0),
+    RGBColor(204, 121, 167),
+    RGBColor(86, 180, 233),
+    RGBColor(0, 0, 0),
+    RGBColor(240, 228, 66),
 ];
 
-/// Markers with optional vertical error bars, in one colour, with a legend entry.
-#[derive(Debug, Clone)]
+/// The colour of flagged fits (and of lines without a colour index: black).
+pub const FLAGGED_GREY: RGBColor = RGBColor(150, 150, 150);
+
+/// The colour of a colour index (`None`: black).
+pub fn color_of(c: Option<usize>) -> RGBColor {
+    c.map_or(BLACK, |i| PALETTE[i % PALETTE.len()])
+}
+
+/// Opacity of marker fills and error bars, so that overlapping markers stay
+/// visible.
+pub const MARKER_ALPHA: f64 = 0.6;
+
+/// Points `(x, y, y_err)`.
+pub type Points = Vec<(f64, f64, f64)>;
+
+/// Markers with optional vertical error bars, in one colour and shape, with
+/// a legend entry.
+#[derive(Debug, Clone, Default)]
 pub struct Series {
     /// Legend text.
     pub label: String,
-    /// Index into [`PALETTE`].
+    /// Index into [`PALETTE`]; the shape follows it ([`Shape::of`]).
     pub color: usize,
     /// `(x, y, y_err)`.
     pub points: Vec<(f64, f64, f64)>,
 }
 
 /// How a line is drawn.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Stroke {
     /// Solid.
+    #[default]
     Solid,
-    /// Dashed.
+    /// Long dashes.
     Dashed,
+    /// Short dashes.
+    Dotted,
+}
+
+/// What a line is, for the `kind` column of the CSV.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LineKind {
+    /// A model fitted to the data.
+    #[default]
+    Fit,
+    /// A law with given or fitted constants drawn for comparison.
+    Law,
+    /// A guide to the eye (a reference value, a slope).
+    Guide,
+}
+
+impl LineKind {
+    /// The `kind` column's value.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            LineKind::Fit => "fit",
+            LineKind::Law => "law",
+            LineKind::Guide => "guide",
+        }
+    }
 }
 
 /// A line (a fitted model, a law, a guide).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct Line {
-    /// Legend text (`None`: no legend entry).
+    /// Legend text (`None`: no legend entry of its own).
     pub label: Option<String>,
     /// Index into [`PALETTE`], or `None` for black.
     pub color: Option<usize>,
@@ -67,10 +113,36 @@ pub struct Line {
     pub stroke: Stroke,
     /// The points.
     pub points: Vec<(f64, f64)>,
+    /// Its name in the CSV (empty: the label, else `line k`).
+    pub name: String,
+    /// Fit, law or guide.
+    pub kind: LineKind,
+    /// Why the fit is not to be trusted: such a line is drawn dashed grey
+    /// and its legend text (or the key of flagged fits) says so.
+    pub flag: Option<String>,
+}
+
+/// A legend entry for a line style (a black sample line); listed only when
+/// a line without a legend entry of its own is drawn in that style.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Key {
+    /// Legend text.
+    pub label: String,
+    /// The style it explains.
+    pub stroke: Stroke,
+}
+
+/// A panel under the plot with the residuals of its fits.
+#[derive(Debug, Clone, Default)]
+pub struct Residuals {
+    /// y-axis label.
+    pub y_label: String,
+    /// The residuals, one series per data series (same label and colour).
+    pub series: Vec<Series>,
 }
 
 /// A whole figure.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct Plot {
     /// Title.
     pub title: String,
@@ -86,42 +158,129 @@ pub struct Plot {
     pub series: Vec<Series>,
     /// The lines.
     pub lines: Vec<Line>,
+    /// Legend entries for line styles.
+    pub keys: Vec<Key>,
+    /// An optional residual panel (drawn when it holds points).
+    pub residuals: Option<Residuals>,
 }
 
+/// Text of the key for flagged fits.
+pub const FLAGGED_KEY: &str = "flagged fit (see its legend entry)";
+
 impl Plot {
-    /// The axis ranges: all data (with error bars) and lines, padded; on log
+    /// Whether a point can be drawn on this plot's axes.
+    pub fn drawable(&self, x: f64, y: f64) -> bool {
+        x.is_finite() && y.is_finite() && (!self.x_log || x > 0.0) && (!self.y_log || y > 0.0)
+    }
+
+    /// The data points that are drawn, per series.
+    pub fn drawn_points(&self, s: &Series) -> Vec<(f64, f64, f64)> {
+        s.points
+            .iter()
+            .copied()
+            .filter(|p| self.drawable(p.0, p.1))
+            .collect()
+    }
+
+    /// The x range of the drawn data (`None` without data).
+    pub fn data_x_range(&self) -> Option<(f64, f64)> {
+        let xs: Vec<f64> = self
+            .series
+            .iter()
+            .flat_map(|s| self.drawn_points(s).into_iter().map(|p| p.0))
+            .collect();
+        span(&xs, self.x_log)
+    }
+
+    /// A line's drawn points: those on the axes, within the x range of the
+    /// data and the y range of the axis (a plot without data keeps the
+    /// whole line).
+    pub fn drawn_line(&self, l: &Line) -> Vec<(f64, f64)> {
+        let x_range = self.data_x_range();
+        let y_range = self.ranges().map(|r| r.1);
+        let within = |v: f64, r: Option<(f64, f64)>| {
+            r.is_none_or(|(lo, hi)| {
+                let tol = 1e-9 * (hi - lo).abs().max(hi.abs());
+                v >= lo - tol && v <= hi + tol
+            })
+        };
+        l.points
+            .iter()
+            .copied()
+            .filter(|&(x, y)| self.drawable(x, y) && within(x, x_range) && within(y, y_range))
+            .collect()
+    }
+
+    /// The keys that explain a drawn line, plus the flagged-fit key when a
+    /// flagged line without its own legend text is drawn.
+    pub fn drawn_keys(&self) -> Vec<Key> {
+        let unlabelled: Vec<&Line> = self
+            .lines
+            .iter()
+            .filter(|l| l.label.is_none() && self.drawn_line(l).len() >= 2)
+            .collect();
+        let mut keys: Vec<Key> = self
+            .keys
+            .iter()
+            .filter(|k| {
+                unlabelled
+                    .iter()
+                    .any(|l| l.flag.is_none() && l.stroke == k.stroke)
+            })
+            .cloned()
+            .collect();
+        if unlabelled.iter().any(|l| l.flag.is_some()) {
+            keys.push(Key {
+                label: FLAGGED_KEY.into(),
+                stroke: Stroke::Dashed,
+            });
+        }
+        keys
+    }
+
+    /// The residual series that are drawn (none without a panel).
+    pub fn drawn_residuals(&self) -> Vec<(&Series, Points)> {
+        self.residuals
+            .iter()
+            .flat_map(|r| &r.series)
+            .map(|s| {
+                let pts = s
+                    .points
+                    .iter()
+                    .copied()
+                    .filter(|p| p.0.is_finite() && p.1.is_finite() && (!self.x_log || p.0 > 0.0))
+                    .collect::<Vec<_>>();
+                (s, pts)
+            })
+            .filter(|(_, p)| !p.is_empty())
+            .collect()
+    }
+
+    /// The axis ranges: the drawn data (with error bars), padded (lines
+    /// only when there is no data; they are cut to these ranges); on log
     /// axes only positive values count.
-    fn ranges(&self) -> Option<((f64, f64), (f64, f64))> {
+    pub(crate) fn ranges(&self) -> Option<((f64, f64), (f64, f64))> {
         let mut xs = Vec::new();
         let mut ys = Vec::new();
         for s in &self.series {
-            for &(x, y, e) in &s.points {
+            for (x, y, e) in self.drawn_points(s) {
                 xs.push(x);
                 ys.push(y);
                 if e.is_finite() && e > 0.0 {
                     ys.push(y + e);
-                    if !self.y_log {
+                    if !self.y_log || y - e > y / 10.0 {
                         ys.push(y - e);
                     }
                 }
             }
         }
         if xs.is_empty() {
-            // Lines only: they set both ranges.
             for l in &self.lines {
                 for &(x, y) in &l.points {
-                    xs.push(x);
-                    ys.push(y);
-                }
-            }
-        }
-        let (data_xmin, data_xmax) = span(&xs, self.x_log)?;
-        // Lines count only within the data's x range (a fit may run to
-        // extreme values outside it).
-        for l in &self.lines {
-            for &(x, y) in &l.points {
-                if x >= data_xmin && x <= data_xmax {
-                    ys.push(y);
+                    if self.drawable(x, y) {
+                        xs.push(x);
+                        ys.push(y);
+                    }
                 }
             }
         }
@@ -131,67 +290,7 @@ impl Plot {
     }
 }
 
-/// A corner of the plot area, for the legend.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Corner {
-    UpperLeft,
-    UpperRight,
-    LowerRight,
-    LowerLeft,
-}
-
-impl Corner {
-    fn position(self) -> SeriesLabelPosition {
-        match self {
-            Corner::UpperLeft => SeriesLabelPosition::UpperLeft,
-            Corner::UpperRight => SeriesLabelPosition::UpperRight,
-            Corner::LowerRight => SeriesLabelPosition::LowerRight,
-            Corner::LowerLeft => SeriesLabelPosition::LowerLeft,
-        }
-    }
-}
-
-impl Plot {
-    /// The corner whose box (40 % of the width, 40 % of the height) holds
-    /// the fewest data points and line points, so that the legend hides as
-    /// little as possible; ties go to the upper left, then clockwise.
-    fn emptiest_corner(&self, x: (f64, f64), y: (f64, f64)) -> Corner {
-        let unit = |v: f64, (lo, hi): (f64, f64), log: bool| {
-            if log {
-                (v.log10() - lo.log10()) / (hi.log10() - lo.log10())
-            } else {
-                (v - lo) / (hi - lo)
-            }
-        };
-        let points = self
-            .series
-            .iter()
-            .flat_map(|s| s.points.iter().map(|&(px, py, _)| (px, py)))
-            .chain(self.lines.iter().flat_map(|l| l.points.iter().copied()));
-        let mut count = [0usize; 4];
-        for (px, py) in points {
-            let (u, v) = (unit(px, x, self.x_log), unit(py, y, self.y_log));
-            if !(u.is_finite() && v.is_finite() && (0.0..=1.0).contains(&u)) {
-                continue;
-            }
-            let (left, right, low, high) = (u < 0.4, u > 0.6, v < 0.4, v > 0.6);
-            count[0] += usize::from(left && high);
-            count[1] += usize::from(right && high);
-            count[2] += usize::from(right && low);
-            count[3] += usize::from(left && low);
-        }
-        let corners = [
-            Corner::UpperLeft,
-            Corner::UpperRight,
-            Corner::LowerRight,
-            Corner::LowerLeft,
-        ];
-        let best = (0..4).min_by_key(|&k| count[k]).unwrap_or(0);
-        corners[best]
-    }
-}
-
-fn span(v: &[f64], log: bool) -> Option<(f64, f64)> {
+pub(crate) fn span(v: &[f64], log: bool) -> Option<(f64, f64)> {
     let ok: Vec<f64> = v
         .iter()
         .copied()
@@ -202,21 +301,27 @@ fn span(v: &[f64], log: bool) -> Option<(f64, f64)> {
     (lo <= hi).then_some((lo, hi))
 }
 
-fn pad((lo, hi): (f64, f64), log: bool) -> (f64, f64) {
+pub(crate) fn pad((lo, hi): (f64, f64), log: bool) -> (f64, f64) {
     if log {
         let (a, b) = (lo.log10(), hi.log10());
-        let m = ((b - a) * 0.08).max(0.15);
+        let m = ((b - a) * 0.06).max(0.12);
         (10f64.powf(a - m), 10f64.powf(b + m))
     } else {
-        let m = ((hi - lo) * 0.08).max(1e-3 * hi.abs().max(1e-12));
+        let m = ((hi - lo) * 0.06).max(1e-3 * hi.abs().max(1e-12));
         (lo - m, hi + m)
     }
 }
 
 /// Something that paints itself on a drawing area of any backend.
 pub trait Paint {
-    /// Paints on `root` (which it may fill); plotters' messages as errors.
-    fn paint<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String>;
+    /// Paints on `root` (which it may fill); `raster` is true for the PNG
+    /// (anti-aliased lines, plotters' raster text placement), false for
+    /// SVG. plotters' messages as errors.
+    fn paint<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        raster: bool,
+    ) -> Result<(), String>;
 }
 
 /// Which files [`render_paint`] writes.
@@ -247,7 +352,7 @@ pub fn render_paint(
     let png = stem.with_extension("png");
     {
         let root = BitMapBackend::new(&png, size).into_drawing_area();
-        what.paint(&root).map_err(err(&png))?;
+        what.paint(&root, true).map_err(err(&png))?;
         root.present().map_err(|e| err(&png)(e.to_string()))?;
     }
     if formats == Formats::Png {
@@ -256,17 +361,17 @@ pub fn render_paint(
     let svg = stem.with_extension("svg");
     {
         let root = SVGBackend::new(&svg, size).into_drawing_area();
-        what.paint(&root).map_err(err(&svg))?;
+        what.paint(&root, false).map_err(err(&svg))?;
         root.present().map_err(|e| err(&svg)(e.to_string()))?;
     }
     Ok(vec![png, svg])
 }
 
 /// A plot with its axis ranges worked out.
-struct Ranged<'a> {
-    plot: &'a Plot,
-    x: (f64, f64),
-    y: (f64, f64),
+pub(crate) struct Ranged<'a> {
+    pub(crate) plot: &'a Plot,
+    pub(crate) x: (f64, f64),
+    pub(crate) y: (f64, f64),
 }
 
 impl<'a> Ranged<'a> {
@@ -280,14 +385,33 @@ impl<'a> Ranged<'a> {
 }
 
 impl Paint for Ranged<'_> {
-    fn paint<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
-        dispatch(root, self.plot, self.x, self.y)
+    fn paint<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        raster: bool,
+    ) -> Result<(), String> {
+        paint::plot(root, self, raster, true)
     }
 }
 
+/// Size of a single figure, in pixels, without and with a residual panel.
+pub const SIZE: (u32, u32) = (900, 640);
+/// Height added by a residual panel.
+pub const RESIDUAL_HEIGHT: u32 = 200;
+
 /// Renders `plot` to `stem.png` and `stem.svg`; returns the files.
 pub fn render(plot: &Plot, stem: &Path) -> Result<Vec<PathBuf>, FigureError> {
-    render_paint(&Ranged::new(plot, stem)?, stem, (900, 640), Formats::PngSvg)
+    let extra = if plot.drawn_residuals().is_empty() {
+        0
+    } else {
+        RESIDUAL_HEIGHT
+    };
+    render_paint(
+        &Ranged::new(plot, stem)?,
+        stem,
+        (SIZE.0, SIZE.1 + extra),
+        Formats::PngSvg,
+    )
 }
 
 /// Panels side by side under one title.
@@ -297,17 +421,30 @@ struct Panels<'a> {
 }
 
 impl Paint for Panels<'_> {
-    fn paint<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+    fn paint<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        raster: bool,
+    ) -> Result<(), String> {
         root.fill(&WHITE).map_err(|e| e.to_string())?;
-        let area = root
-            .titled(self.title, (FONT, 26))
-            .map_err(|e| e.to_string())?;
+        let (w, _) = root.dim_in_pixel();
+        let font = crate::text::Font { size: 26.0, raster };
+        crate::text::draw(
+            root,
+            self.title,
+            (f64::from(w) / 2.0, 30.0),
+            &font,
+            crate::text::Direction::Horizontal,
+            crate::text::Align::Middle,
+            BLACK,
+        )?;
+        let area = root.split_vertically(40).1;
         for (cell, p) in area
             .split_evenly((1, self.panels.len()))
             .iter()
             .zip(&self.panels)
         {
-            p.paint(cell)?;
+            paint::plot(cell, p, raster, false)?;
         }
         Ok(())
     }
@@ -329,147 +466,6 @@ pub fn render_panels(
     render_paint(&Panels { title, panels }, stem, size, Formats::PngSvg)
 }
 
-fn dispatch<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
-    plot: &Plot,
-    (x0, x1): (f64, f64),
-    (y0, y1): (f64, f64),
-) -> Result<(), String> {
-    let legend = plot.emptiest_corner((x0, x1), (y0, y1)).position();
-    match (plot.x_log, plot.y_log) {
-        (true, true) => draw(
-            root,
-            plot,
-            (x0..x1).log_scale(),
-            (y0..y1).log_scale(),
-            legend,
-        ),
-        (true, false) => draw(root, plot, (x0..x1).log_scale(), y0..y1, legend),
-        (false, true) => draw(root, plot, x0..x1, (y0..y1).log_scale(), legend),
-        (false, false) => draw(root, plot, x0..x1, y0..y1, legend),
-    }
-}
-
-fn draw<DB, X, Y>(
-    root: &DrawingArea<DB, Shift>,
-    plot: &Plot,
-    x: X,
-    y: Y,
-    legend: SeriesLabelPosition,
-) -> Result<(), String>
-where
-    DB: DrawingBackend,
-    X: AsRangedCoord<Value = f64>,
-    Y: AsRangedCoord<Value = f64>,
-    X::CoordDescType: ValueFormatter<f64>,
-    Y::CoordDescType: ValueFormatter<f64>,
-{
-    let e = |e: plotters::drawing::DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
-    root.fill(&WHITE).map_err(e)?;
-    let mut chart = ChartBuilder::on(root)
-        .caption(&plot.title, (FONT, 24))
-        .margin(16)
-        .x_label_area_size(52)
-        .y_label_area_size(84)
-        .build_cartesian_2d(x, y)
-        .map_err(e)?;
-    let x_fmt = |v: &f64| tick(*v);
-    let y_fmt = |v: &f64| tick(*v);
-    chart
-        .configure_mesh()
-        .x_desc(plot.x_label.as_str())
-        .y_desc(plot.y_label.as_str())
-        .axis_desc_style((FONT, 20))
-        .label_style((FONT, 15))
-        .x_label_formatter(&x_fmt)
-        .y_label_formatter(&y_fmt)
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()
-        .map_err(e)?;
-    let color = |c: Option<usize>| c.map_or(BLACK, |i| PALETTE[i % PALETTE.len()]);
-    for l in &plot.lines {
-        let style = color(l.color).stroke_width(2);
-        let pts: Vec<(f64, f64)> = l
-            .points
-            .iter()
-            .copied()
-            .filter(|&(x, y)| {
-                x.is_finite()
-                    && y.is_finite()
-                    && (!plot.x_log || x > 0.0)
-                    && (!plot.y_log || y > 0.0)
-            })
-            .collect();
-        let anno = if pts.len() < 2 {
-            // A legend entry only (a line style explained once).
-            if l.label.is_none() {
-                continue;
-            }
-            chart
-                .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())
-                .map_err(e)?
-        } else {
-            match l.stroke {
-                Stroke::Solid => chart.draw_series(LineSeries::new(pts, style)).map_err(e)?,
-                Stroke::Dashed => chart
-                    .draw_series(DashedLineSeries::new(pts, 8, 5, style))
-                    .map_err(e)?,
-            }
-        };
-        if let Some(label) = &l.label {
-            let c = color(l.color);
-            let dashed = l.stroke == Stroke::Dashed;
-            anno.label(label.as_str()).legend(move |(x, y)| {
-                let st = c.stroke_width(2);
-                let (a, b) = if dashed {
-                    ((0, 7), (12, 19))
-                } else {
-                    ((0, 19), (19, 19))
-                };
-                EmptyElement::at((x, y))
-                    + PathElement::new(vec![(a.0, 0), (a.1, 0)], st)
-                    + PathElement::new(vec![(b.0, 0), (b.1, 0)], st)
-            });
-        }
-    }
-    for s in &plot.series {
-        let c = color(Some(s.color));
-        let ok = |x: f64, y: f64| {
-            x.is_finite() && y.is_finite() && (!plot.x_log || x > 0.0) && (!plot.y_log || y > 0.0)
-        };
-        let pts: Vec<(f64, f64, f64)> = s.points.iter().copied().filter(|p| ok(p.0, p.1)).collect();
-        chart
-            .draw_series(
-                pts.iter()
-                    .filter(|p| p.2.is_finite() && p.2 > 0.0)
-                    .map(|&(x, y, err)| {
-                        let lo = if plot.y_log {
-                            (y - err).max(y / 10.0)
-                        } else {
-                            y - err
-                        };
-                        ErrorBar::new_vertical(x, lo, y, y + err, c.stroke_width(1), 6)
-                    }),
-            )
-            .map_err(e)?;
-        let shape = Shape::of(s.color);
-        chart
-            .draw_series(pts.iter().map(|&(x, y, _)| marker((x, y), shape, c)))
-            .map_err(e)?
-            .label(s.label.as_str())
-            .legend(move |(x, y)| marker((x + 10, y), shape, c));
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(180, 180, 180))
-        .label_font((FONT, 14))
-        .position(legend)
-        .draw()
-        .map_err(e)?;
-    Ok(())
-}
-
 /// Marker shapes, in order: a series' shape follows its colour index, so
 /// that series differ in shape as well as colour.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -484,59 +480,62 @@ pub enum Shape {
     Diamond,
     /// Filled triangle, point down.
     TriangleDown,
+    /// Filled pentagon.
+    Pentagon,
 }
 
 impl Shape {
     /// The shapes in order.
-    pub const ALL: [Shape; 5] = [
+    pub const ALL: [Shape; 6] = [
         Shape::Circle,
         Shape::Square,
         Shape::TriangleUp,
         Shape::Diamond,
         Shape::TriangleDown,
+        Shape::Pentagon,
     ];
 
     /// The shape of the series of colour index `color`.
     pub fn of(color: usize) -> Shape {
         Shape::ALL[color % Shape::ALL.len()]
     }
-}
 
-impl Shape {
-    /// The outline, in pixels around the marker's point (about 10 across).
-    fn vertices(self) -> Vec<(i32, i32)> {
+    /// The matplotlib marker of the same shape.
+    pub fn matplotlib(self) -> &'static str {
         match self {
-            Shape::Circle => (0..16)
+            Shape::Circle => "o",
+            Shape::Square => "s",
+            Shape::TriangleUp => "^",
+            Shape::Diamond => "D",
+            Shape::TriangleDown => "v",
+            Shape::Pentagon => "p",
+        }
+    }
+
+    /// The outline, in pixels around the marker's point (about 11 across).
+    pub(crate) fn vertices(self) -> Vec<(i32, i32)> {
+        let ring = |n: u32, r: f64, phase: f64| -> Vec<(i32, i32)> {
+            (0..n)
                 .map(|k| {
-                    let a = std::f64::consts::TAU * f64::from(k) / 16.0;
-                    (
-                        (4.5 * a.cos()).round() as i32,
-                        (4.5 * a.sin()).round() as i32,
-                    )
+                    let a = phase + std::f64::consts::TAU * f64::from(k) / f64::from(n);
+                    ((r * a.cos()).round() as i32, (r * a.sin()).round() as i32)
                 })
-                .collect(),
+                .collect()
+        };
+        let up = -std::f64::consts::FRAC_PI_2;
+        match self {
+            Shape::Circle => ring(20, 5.0, 0.0),
             Shape::Square => vec![(-4, -4), (4, -4), (4, 4), (-4, 4)],
-            Shape::TriangleUp => vec![(0, -6), (5, 4), (-5, 4)],
+            Shape::TriangleUp => vec![(0, -6), (6, 4), (-6, 4)],
             Shape::Diamond => vec![(0, -6), (5, 0), (0, 6), (-5, 0)],
-            Shape::TriangleDown => vec![(0, 6), (5, -4), (-5, -4)],
+            Shape::TriangleDown => vec![(0, 6), (6, -4), (-6, -4)],
+            Shape::Pentagon => ring(5, 5.5, up),
         }
     }
 }
 
-/// A filled marker with its outline.
-pub type Marker<C, DB> = ComposedElement<C, DB, Polygon<(i32, i32)>, PathElement<(i32, i32)>>;
-
-/// A marker of `shape` in `color` at `at`.
-pub fn marker<C, DB: DrawingBackend>(at: C, shape: Shape, color: RGBColor) -> Marker<C, DB> {
-    let v = shape.vertices();
-    let mut outline = v.clone();
-    outline.push(v[0]);
-    EmptyElement::at(at)
-        + Polygon::new(v, color.filled())
-        + PathElement::new(outline, color.stroke_width(1))
-}
-
-/// Tick labels: plain for moderate numbers, `1e-5` style otherwise.
+/// Tick labels of panels drawn with plotters' own mesh: plain for moderate
+/// numbers, `1e-5` style otherwise.
 pub(crate) fn tick(v: f64) -> String {
     let a = v.abs();
     if v == 0.0 {
@@ -548,48 +547,5 @@ pub(crate) fn tick(v: f64) -> String {
     } else {
         let s = format!("{v:.1e}");
         s.replace(".0e", "e")
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn plot_with(points: Vec<(f64, f64, f64)>, x_log: bool, y_log: bool) -> Plot {
-        Plot {
-            title: String::new(),
-            x_label: String::new(),
-            y_label: String::new(),
-            x_log,
-            y_log,
-            series: vec![Series {
-                label: "data".into(),
-                color: 0,
-                points,
-            }],
-            lines: Vec::new(),
-        }
-    }
-
-    #[test]
-    fn legend_goes_to_the_emptiest_corner() {
-        // A rising log-log curve fills the lower left and the upper right.
-        let rising: Vec<_> = (0..20)
-            .map(|k| {
-                let x = 10f64.powf(-5.0 + 0.2 * k as f64);
-                (x, x * x, 0.0)
-            })
-            .collect();
-        let p = plot_with(rising, true, true);
-        let (x, y) = p.ranges().unwrap();
-        assert_eq!(p.emptiest_corner(x, y), Corner::UpperLeft);
-        // Points crowding the upper left push the legend elsewhere.
-        let crowded: Vec<_> = (0..10)
-            .map(|k| (0.1 + 0.01 * k as f64, 0.9 + 0.005 * k as f64, 0.0))
-            .chain([(1.0, 0.0, 0.0)])
-            .collect();
-        let p = plot_with(crowded, false, false);
-        let (x, y) = p.ranges().unwrap();
-        assert_eq!(p.emptiest_corner(x, y), Corner::UpperRight);
     }
 }

@@ -172,8 +172,10 @@ pub fn draw_stress_control(
                 color: Some(i),
                 stroke: Stroke::Solid,
                 points: r.points.iter().map(|&(t, g)| (t, floored(g))).collect(),
+                ..Line::default()
             })
             .collect(),
+        ..Plot::default()
     };
     let mut panels = vec![rates];
     let mut used_rows = 0;
@@ -301,6 +303,7 @@ fn flow_panel(set: &[StressRun], rows: &[TableRow]) -> Result<(Plot, usize), Str
                 color: Some(i),
                 stroke: Stroke::Dashed,
                 points: vec![(lo / 1.5, s0), (lo, s0), (hi, s0), (hi * 1.5, s0)],
+                ..Line::default()
             })
         })
         .collect();
@@ -313,6 +316,7 @@ fn flow_panel(set: &[StressRun], rows: &[TableRow]) -> Result<(Plot, usize), Str
             y_log: true,
             series,
             lines,
+            ..Plot::default()
         },
         used,
     ))
