@@ -6,36 +6,56 @@
 //!   `shear_stress`) and optionally the stress error (`sigma_err`, `err`,
 //!   `stress_err`, `error`); without a header the columns are taken as
 //!   rate, stress[, error]. Lines starting with `#` are comments;
-//! - a campaign table: a CSV as above that also has `phi` and `u` columns;
-//!   `--select phi=0.82,u=2e-4` picks one curve (any numeric column can be
-//!   used in the selection);
+//! - a campaign table: a CSV as above that also has `phi` and `u` columns
+//!   (and `seed`); `--select phi=0.82,u=2e-4` picks one curve (any numeric
+//!   column can be used in the selection);
 //! - engine `summary.json` files (fields `gammadot`, `sigma.mean`,
 //!   `sigma.err`, and `phi`, `u` for `--select`), or a directory: a run
 //!   folder (its `summary.json`) or a folder of runs (every `*/summary.json`).
 //!
-//! Prints the parameters with standard errors and the fit statistics (and a
-//! `warning:` line on stderr for a fit that stalled: the solver stopped at a
-//! point that fails the stationarity test, see `rheo_models::lsq`), and
-//! with `--out DIR` writes `DIR/fit.json` (inputs, options, the full fit
-//! result, the flow-curve analysis and a `warnings` list) and `DIR/fit_curve.csv` (the model
-//! on a log grid over the range of the data). Both are written to a
+//! The fit goes through `rheo_models::flow_fit`, the path `rheodisk
+//! figures` uses: by default log residuals of seed averages (`--residual`,
+//! `--seeds`), whose error is the larger of the seeds' standard error of
+//! the mean and the propagated errors. `--start`, `--fix` and `--bound` set
+//! parameters by name; `--joint` fits the fluidity model to every curve of
+//! a table at once with `tau = c / u` (shared `c`, per-curve `sigma_y`,
+//! `eta` shared or per curve by `--eta`).
+//!
+//! Prints an lmfit-style report (`[[Fit Statistics]]`, `[[Variables]]` with
+//! errors and percentages, `[[Correlations]]` above 0.1, `[[Flags]]`) and a
+//! `warning:` line on stderr for each flag (stalled, chi2_r above
+//! `rheo_models::report::CHI2_R_FLAG`, a parameter at a bound). `--json`
+//! prints the result JSON on stdout instead. With `--out DIR` it writes
+//! `DIR/fit.json` (inputs, options, the report, the solver result, the
+//! fitted points with residuals, the flow-curve analysis and the
+//! warnings) and `DIR/fit_curve.csv`, columns `kind,curve,phi,u,gammadot,
+//! sigma,sigma_err,model,residual,weighted_residual`: `kind = data` rows are
+//! the fitted points (after the seed treatment) with the model at their
+//! rate and their residuals (`residual` in the residual's space, `sigma -
+//! f` or `ln sigma - ln f`; `weighted_residual` the term the solver
+//! squares), `kind = model` rows the model on a log grid over the range of
+//! the data (`sigma` is the model there). Both files are written to a
 //! temporary file first and renamed, so a reader never sees half a file.
 
 use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
-use rheo_models::curve::{CurveData, CurveModel, FitOptions, ResidualKind, fit_curve, log_grid};
-use rheo_models::flow::{
-    curve_minimum, decreasing_branches, decreasing_branches_of_model, yield_stress_estimate,
+use rheo_models::ModelError;
+use rheo_models::curve::{CurveModel, ResidualKind, log_grid};
+use rheo_models::flow::CurveAnalysis;
+use rheo_models::flow_fit::{
+    FittedPoints, FlowFitOptions, FlowPoint, JointCurveInput, SeedTreatment, fit_flow_curve,
+    fit_flow_joint,
 };
-use rheo_models::lsq::Termination;
-use rheo_models::models::model_by_name;
-use rheo_models::{FitResult, ModelError};
+use rheo_models::joint::{EtaSharing, joint_param_names};
+use rheo_models::models::{Fluidity, model_by_name};
+use rheo_models::params::{ParamSettings, parse_assignments, parse_bounds};
+use rheo_models::report::warnings;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
 /// Fit a flow-curve model to a CSV flow curve, a campaign table or
-/// summary.json files; print parameters with errors, optionally write
-/// fit.json and fit_curve.csv.
+/// summary.json files; print an lmfit-style report (or `--json`),
+/// optionally write fit.json and fit_curve.csv.
 #[derive(Debug, Clone, Args)]
 pub struct FitArgs {
     /// Flow-curve CSV, campaign-table CSV, summary.json file(s), a run
@@ -49,10 +69,37 @@ pub struct FitArgs {
     /// it the fit is only printed.
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Residuals: auto (absolute when stress errors are given, else log),
-    /// absolute, log, relative.
-    #[arg(long, default_value = "auto")]
-    pub residuals: String,
+    /// Residuals: log (default, as `rheodisk figures`: stresses span
+    /// decades), absolute, relative.
+    #[arg(long, alias = "residuals", default_value = "log")]
+    pub residual: String,
+    /// Points at one rate (seeds): average (default, as `rheodisk figures`;
+    /// error the larger of the seeds' standard error and the propagated
+    /// errors) or raw.
+    #[arg(long, default_value = "average")]
+    pub seeds: String,
+    /// Start values by name, e.g. `--start k=1e-3,n=0.5` (repeatable).
+    #[arg(long, value_name = "NAME=VALUE[,...]")]
+    pub start: Vec<String>,
+    /// Fixed parameters, e.g. `--fix n=1` (repeatable); with `--joint`,
+    /// `--fix tau=c/u` states the joint relation (it always holds there).
+    #[arg(long, value_name = "NAME=VALUE[,...]")]
+    pub fix: Vec<String>,
+    /// Bounds, e.g. `--bound n=0.1:2` (an empty end is unbounded; repeatable).
+    #[arg(long, value_name = "NAME=LO:HI[,...]")]
+    pub bound: Vec<String>,
+    /// Fit the fluidity model to every curve `(phi, u)` of the table at
+    /// once, `tau = c / u` with one `c` (parameters `c`, `sigma_y[k]`,
+    /// `eta` or `eta[k]`); curves with `u = 0` are left out.
+    #[arg(long)]
+    pub joint: bool,
+    /// With `--joint`: the Bagnold coefficient `shared` (default) or
+    /// `per-curve`.
+    #[arg(long, default_value = "shared")]
+    pub eta: String,
+    /// Print the result JSON (as fit.json) on stdout instead of the report.
+    #[arg(long)]
+    pub json: bool,
     /// Rows to use from a campaign table or a set of summaries, e.g.
     /// `phi=0.82,u=2e-4` (values match to a relative 1e-9).
     #[arg(long)]
@@ -74,7 +121,7 @@ pub struct FitArgs {
 
 /// One data point and where it came from.
 #[derive(Debug, Clone)]
-struct Point {
+pub(crate) struct Point {
     gammadot: f64,
     sigma: f64,
     err: Option<f64>,
@@ -83,22 +130,139 @@ struct Point {
     source: String,
 }
 
+impl Point {
+    fn get(&self, name: &str) -> Option<f64> {
+        self.extra.iter().find(|(n, _)| n == name).map(|e| e.1)
+    }
+    fn flow(&self, use_errors: bool) -> FlowPoint {
+        FlowPoint {
+            gammadot: self.gammadot,
+            sigma: self.sigma,
+            err: self.err.filter(|_| use_errors),
+            seed: self.get("seed").map(|s| s as u64),
+        }
+    }
+}
+
 const RATE_NAMES: &[&str] = &["gammadot", "rate", "shear_rate", "gdot", "gamma_dot"];
 const STRESS_NAMES: &[&str] = &["sigma", "stress", "shear_stress", "sigma_mean"];
 const ERR_NAMES: &[&str] = &["sigma_err", "err", "stress_err", "error", "sigma_error"];
+
+/// The options that shape the fit, checked.
+struct Parsed {
+    opts: FlowFitOptions,
+    sharing: EtaSharing,
+}
+
+fn parse_options(args: &FitArgs) -> Result<Parsed> {
+    let residual = args.residual.parse::<ResidualKind>().map_err(|_| {
+        anyhow!(
+            "--residual {}: allowed are log (the default), absolute, relative",
+            args.residual
+        )
+    })?;
+    let seeds = args.seeds.parse::<SeedTreatment>().map_err(|_| {
+        anyhow!(
+            "--seeds {}: allowed are average (the default), raw",
+            args.seeds
+        )
+    })?;
+    let sharing = match args.eta.to_ascii_lowercase().as_str() {
+        "shared" => EtaSharing::Shared,
+        "per-curve" | "percurve" => EtaSharing::PerCurve,
+        _ => bail!(
+            "--eta {}: allowed are shared (the default), per-curve",
+            args.eta
+        ),
+    };
+    let mut params = ParamSettings::default();
+    for s in &args.start {
+        params
+            .start
+            .extend(parse_assignments(s).map_err(|e| anyhow!("--start {s}: {e}"))?);
+    }
+    for s in &args.fix {
+        let mut rest = Vec::new();
+        for piece in s.split(',') {
+            let t: String = piece.chars().filter(|c| !c.is_whitespace()).collect();
+            if t == "tau=c/u" {
+                if !args.joint {
+                    bail!(
+                        "--fix {s}: tau = c/u is the relation of a joint fit; add --joint, \
+                         or fix tau to a number (e.g. --fix tau=100)"
+                    );
+                }
+            } else {
+                rest.push(piece);
+            }
+        }
+        if !rest.is_empty() {
+            params.fixed.extend(
+                parse_assignments(&rest.join(","))
+                    .map_err(|e| anyhow!("--fix {s}: {e} (or tau=c/u with --joint)"))?,
+            );
+        }
+    }
+    for s in &args.bound {
+        params
+            .bounds
+            .extend(parse_bounds(s).map_err(|e| anyhow!("--bound {s}: {e}"))?);
+    }
+    Ok(Parsed {
+        opts: FlowFitOptions {
+            residual,
+            seeds,
+            use_errors: !args.no_errors,
+            params,
+            ..FlowFitOptions::default()
+        },
+        sharing,
+    })
+}
+
+/// Every name of `--start`, `--fix`, `--bound` must be a parameter.
+fn check_names(p: &ParamSettings, names: &[String], what: &str) -> Result<()> {
+    let given = p
+        .start
+        .iter()
+        .map(|(n, v)| ("--start", n, format!("{v}")))
+        .chain(p.fixed.iter().map(|(n, v)| ("--fix", n, format!("{v}"))))
+        .chain(
+            p.bounds
+                .iter()
+                .map(|(n, b)| ("--bound", n, format!("{}:{}", b.lower, b.upper))),
+        );
+    for (opt, name, value) in given {
+        if !names.contains(name) {
+            bail!(
+                "{opt} {name}={value}: {what} has no parameter `{name}` (allowed: {})",
+                names.join(", ")
+            );
+        }
+    }
+    Ok(())
+}
 
 /// Runs `rheodisk fit`.
 ///
 /// # Errors
 /// Unreadable or empty input, a missing column, NaN, a non-positive rate or
-/// error bar, too few points, an unknown model, or a failed fit, each with
-/// the file, line and value involved.
+/// error bar, too few points, an unknown model, a bad option value, or a
+/// failed fit, each with the file, line, option and value involved.
 pub fn run(args: &FitArgs) -> Result<()> {
-    let model = model_by_name(&args.model).map_err(|e| anyhow!("{e}"))?;
+    let model = model_by_name(&args.model).map_err(|e| anyhow!("--model: {e}"))?;
     if args.curve_points < 2 {
         bail!(
             "--curve-points {}: allowed is 2 or more (the model curve of fit_curve.csv)",
             args.curve_points
+        );
+    }
+    let parsed = parse_options(args)?;
+    if args.joint && model.name() != "fluidity" {
+        bail!(
+            "--joint: only the fluidity model has a joint form (tau = c / u with a shared c); \
+             model `{}` has none",
+            model.name()
         );
     }
     let mut points = Vec::new();
@@ -111,7 +275,8 @@ pub fn run(args: &FitArgs) -> Result<()> {
     if let Some(sel) = &args.select {
         let filters = parse_select(sel)?;
         points = apply_select(points, &filters)?;
-    } else {
+    }
+    if !args.joint && args.select.is_none() {
         check_single_curve(&points)?;
     }
     points.retain(|p| {
@@ -128,11 +293,11 @@ pub fn run(args: &FitArgs) -> Result<()> {
             }
         }
         if let Some(e) = p.err
-            && !e.is_finite()
+            && !(e.is_finite() && e > 0.0)
             && !args.no_errors
         {
             bail!(
-                "{}: stress error is {e}; fix it or pass --no-errors",
+                "{}: stress error {e} is not a positive number; fix it or pass --no-errors",
                 p.source
             );
         }
@@ -141,81 +306,205 @@ pub fn run(args: &FitArgs) -> Result<()> {
     if !args.no_errors && !use_errors && points.iter().any(|p| p.err.is_some()) {
         eprintln!("note: some points have no stress error: fitting without errors");
     }
-    let residuals = match args.residuals.to_ascii_lowercase().as_str() {
-        "auto" => {
-            if use_errors {
-                ResidualKind::Absolute
-            } else {
-                ResidualKind::Log
-            }
-        }
-        other => other
-            .parse::<ResidualKind>()
-            .map_err(|e| anyhow!("--residuals: {e} (or auto)"))?,
-    };
-    let data = CurveData::new(
-        points.iter().map(|p| p.gammadot).collect(),
-        points.iter().map(|p| p.sigma).collect(),
-        use_errors.then(|| points.iter().map(|p| p.err.unwrap_or(f64::NAN)).collect()),
-    )
-    .map_err(|e| explain(&e, &points, model.as_ref()))?;
-    let opts = FitOptions::with_residuals(residuals);
-    let fit = fit_curve(model.as_ref(), &data, &opts)
-        .map_err(|e| explain(&e, &points, model.as_ref()))?;
-
-    let (lo, hi) = data
-        .x
+    let mut opts = parsed.opts;
+    opts.use_errors = use_errors;
+    if args.joint {
+        return run_joint(args, &points, &opts, parsed.sharing);
+    }
+    let names: Vec<String> = model
+        .param_names()
         .iter()
-        .fold((f64::INFINITY, 0.0_f64), |(a, b), &x| (a.min(x), b.max(x)));
-    let analysis = analyse(model.as_ref(), &fit, &data, lo, hi);
-    let warning = fit_warning(model.name(), &fit);
-    print_fit(
-        model.as_ref(),
-        &fit,
-        &points,
-        residuals,
-        use_errors,
-        &analysis,
-    );
-    if let Some(w) = &warning {
+        .map(|s| (*s).to_string())
+        .collect();
+    check_names(&opts.params, &names, &format!("model {}", model.name()))?;
+    let flow: Vec<FlowPoint> = points.iter().map(|p| p.flow(use_errors)).collect();
+    let ff = fit_flow_curve(model.as_ref(), &flow, &opts)
+        .map_err(|e| explain(&e, &points, model.as_ref()))?;
+    let data = &ff.points.data;
+    let (lo, hi) = range(&data.x);
+    let analysis = CurveAnalysis::new(model.as_ref(), &ff.fit.params, data);
+    let warnings = warnings(model.name(), &ff.fit, &ff.report);
+    let mut json = serde_json::to_value(&ff)?;
+    let extra = serde_json::json!({
+        "inputs": args.files.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
+        "select": args.select,
+        "rate_range": [lo, hi],
+        "analysis": analysis,
+        "warnings": warnings,
+    });
+    merge(&mut json, extra);
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&json)?);
+    } else {
+        let heading = opts.describe(model.name(), flow.len(), data.len(), ff.errors_used);
+        print!("{}", ff.report.text(&heading));
+        for line in analysis.lines() {
+            println!("{line}");
+        }
+    }
+    for w in &warnings {
         eprintln!("warning: {w}");
     }
-
     if let Some(out) = &args.out {
-        std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-        let json = serde_json::json!({
-            "model": model.name(),
+        let curves = [(f64::NAN, f64::NAN, ff.fit.params.clone(), &ff.points)];
+        write_outputs(args, out, &json, model.as_ref(), &curves)?;
+    }
+    Ok(())
+}
+
+fn run_joint(
+    args: &FitArgs,
+    points: &[Point],
+    opts: &FlowFitOptions,
+    sharing: EtaSharing,
+) -> Result<()> {
+    if points.iter().any(|p| p.get("u").is_none()) {
+        bail!("--joint: the input has no `u` column (a campaign table or summaries with u)");
+    }
+    let mut curves: Vec<JointCurveInput> = Vec::new();
+    for p in points {
+        let (phi, u) = (p.get("phi").unwrap_or(f64::NAN), p.get("u").unwrap_or(0.0));
+        let fp = p.flow(opts.use_errors);
+        match curves
+            .iter_mut()
+            .find(|c| (c.phi == phi || (c.phi.is_nan() && phi.is_nan())) && close(c.u, u))
+        {
+            Some(c) => c.points.push(fp),
+            None => curves.push(JointCurveInput {
+                phi,
+                u,
+                points: vec![fp],
+            }),
+        }
+    }
+    let dropped: Vec<String> = curves
+        .iter()
+        .filter(|c| c.u <= 0.0)
+        .map(|c| format!("phi={},u={}", c.phi, c.u))
+        .collect();
+    if !dropped.is_empty() {
+        eprintln!(
+            "note: --joint leaves out {} (tau = c/u needs u > 0)",
+            dropped.join(", ")
+        );
+    }
+    curves.retain(|c| c.u > 0.0);
+    if curves.is_empty() {
+        bail!("--joint: no curve with u > 0 in the input");
+    }
+    let names = joint_param_names(curves.len(), sharing);
+    check_names(&opts.params, &names, "the joint fluidity fit")?;
+    let jf =
+        fit_flow_joint(&curves, sharing, opts).map_err(|e| anyhow!("joint fit failed: {e}"))?;
+    let warnings = warnings("fluidity (joint)", &jf.joint.fit, &jf.report);
+    let mut json = serde_json::to_value(&jf)?;
+    merge(
+        &mut json,
+        serde_json::json!({
             "inputs": args.files.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
             "select": args.select,
-            "residuals": residuals,
-            "errors_used": use_errors,
-            "rate_range": [lo, hi],
-            "fit": fit,
-            "analysis": analysis,
-            "warnings": warning.iter().collect::<Vec<_>>(),
-        });
-        let text = serde_json::to_string_pretty(&json)?;
-        write_atomic(&out.join("fit.json"), text.as_bytes())?;
-        let mut w = csv::Writer::from_writer(Vec::new());
-        w.write_record(["gammadot", "sigma"])?;
-        let grid = if hi > lo {
-            log_grid(lo, hi, args.curve_points)
-        } else {
-            vec![lo]
-        };
-        for g in grid {
-            w.write_record([
-                format!("{g:e}"),
-                format!("{:e}", model.eval(&fit.params, g)),
-            ])?;
+            "warnings": warnings,
+        }),
+    );
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&json)?);
+    } else {
+        let n_fit: usize = jf.points.iter().map(|p| p.data.len()).sum();
+        let model = "fluidity (joint, tau = c / u)";
+        let mut heading = opts.describe(model, points.len(), n_fit, jf.errors_used);
+        for (k, (phi, u)) in jf.curves.iter().enumerate() {
+            heading.push(format!(
+                "curve {k}: phi = {phi}, u = {u}, {} points",
+                jf.points[k].data.len()
+            ));
         }
-        let bytes = w.into_inner().map_err(|e| anyhow!("csv: {e}"))?;
-        write_atomic(&out.join("fit_curve.csv"), &bytes)?;
-        println!(
-            "wrote {} and {}",
-            out.join("fit.json").display(),
-            out.join("fit_curve.csv").display()
-        );
+        heading.push(format!(
+            "eta {}",
+            match sharing {
+                EtaSharing::Shared => "shared",
+                EtaSharing::PerCurve => "per curve",
+            }
+        ));
+        print!("{}", jf.report.text(&heading));
+    }
+    for w in &warnings {
+        eprintln!("warning: {w}");
+    }
+    if let Some(out) = &args.out {
+        let curves: Vec<_> = jf
+            .curves
+            .iter()
+            .zip(&jf.joint.curves)
+            .zip(&jf.points)
+            .map(|((&(phi, u), p), pts)| (phi, u, vec![p.sigma_y, p.tau, p.eta], pts))
+            .collect();
+        write_outputs(args, out, &json, &Fluidity, &curves)?;
+    }
+    Ok(())
+}
+
+fn merge(json: &mut serde_json::Value, extra: serde_json::Value) {
+    if let (Some(a), serde_json::Value::Object(b)) = (json.as_object_mut(), extra) {
+        a.extend(b);
+    }
+}
+
+fn range(x: &[f64]) -> (f64, f64) {
+    x.iter()
+        .fold((f64::INFINITY, 0.0_f64), |(a, b), &v| (a.min(v), b.max(v)))
+}
+
+/// fit.json and fit_curve.csv; `curves` are `(phi, u, model params, points)`.
+fn write_outputs(
+    args: &FitArgs,
+    out: &Path,
+    json: &serde_json::Value,
+    model: &dyn CurveModel,
+    curves: &[(f64, f64, Vec<f64>, &FittedPoints)],
+) -> Result<()> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    write_atomic(
+        &out.join("fit.json"),
+        serde_json::to_string_pretty(json)?.as_bytes(),
+    )?;
+    // Numbers only, no quoting needed; NaN (no phi, u) as an empty field.
+    let num = |v: f64| {
+        if v.is_nan() {
+            String::new()
+        } else {
+            format!("{v:e}")
+        }
+    };
+    let mut csv = String::from(
+        "kind,curve,phi,u,gammadot,sigma,sigma_err,model,residual,weighted_residual\n",
+    );
+    for (k, (phi, u, params, pts)) in curves.iter().enumerate() {
+        let (d, at) = (&pts.data, format!("{k},{},{}", num(*phi), num(*u)));
+        for i in 0..d.len() {
+            let e = d.err.as_ref().map_or(String::new(), |e| num(e[i]));
+            let f = num(model.eval(params, d.x[i]));
+            let (r, wr) = (num(pts.residual[i]), num(pts.weighted_residual[i]));
+            let (x, y) = (num(d.x[i]), num(d.y[i]));
+            csv.push_str(&format!("data,{at},{x},{y},{e},{f},{r},{wr}\n"));
+        }
+        let (lo, hi) = range(&d.x);
+        let n = if hi > lo { args.curve_points } else { 1 };
+        for g in log_grid(lo, hi.max(lo), n) {
+            let f = num(model.eval(params, g));
+            csv.push_str(&format!("model,{at},{},{f},,{f},,\n", num(g)));
+        }
+    }
+    let bytes = csv.into_bytes();
+    write_atomic(&out.join("fit_curve.csv"), &bytes)?;
+    let msg = format!(
+        "wrote {} and {}",
+        out.join("fit.json").display(),
+        out.join("fit_curve.csv").display()
+    );
+    if args.json {
+        eprintln!("{msg}");
+    } else {
+        println!("{msg}");
     }
     Ok(())
 }
@@ -228,181 +517,30 @@ fn list(paths: &[PathBuf]) -> String {
         .join(", ")
 }
 
-/// A library error, told in terms of the input lines.
+/// A library error, told in terms of the input lines and options (bad
+/// errors and non-finite values are caught before the fit).
 fn explain(e: &ModelError, points: &[Point], model: &dyn CurveModel) -> anyhow::Error {
-    let src = |i: usize| points.get(i).map_or("?", |p| p.source.as_str()).to_string();
     match e {
-        ModelError::NonPositiveRate { index, value } => anyhow!(
+        // Seed averages are sorted by rate: find the input line by value.
+        ModelError::NonPositiveRate { value, .. } => anyhow!(
             "{}: shear rate {value} is not positive (the flow models and log-scale fits need gammadot > 0; drop it or use --rate-min)",
-            src(*index)
+            points
+                .iter()
+                .find(|p| p.gammadot == *value)
+                .map_or("?", |p| p.source.as_str())
         ),
         ModelError::NonPositive {
-            index,
-            field: "err",
-            value,
+            field: "y", value, ..
         } => anyhow!(
-            "{}: stress error {value} is not positive (fix it or pass --no-errors)",
-            src(*index)
+            "a stress of {value} (a data point or seed average) is not positive, which a log-residual fit cannot use (leave it out with --rate-min/--rate-max, or use --residual absolute)"
         ),
-        ModelError::NonPositive {
-            index,
-            field: "y",
-            value,
-        } => anyhow!(
-            "{}: stress {value} is not positive, which a log-residual fit cannot use (try --residuals absolute)",
-            src(*index)
-        ),
-        ModelError::NonFinite { index, field } => {
-            anyhow!("{}: non-finite value in {field}", src(*index))
-        }
         ModelError::TooFewPoints { points: n, params } => anyhow!(
-            "{n} data points are too few for model `{}` with {params} parameters ({}); need at least {}",
+            "{n} data points are too few for model `{}` with {params} free parameters ({}); need at least {}",
             model.name(),
             model.param_names().join(", "),
             params + 1
         ),
         other => anyhow!("fit failed: {other}"),
-    }
-}
-
-#[derive(Debug, serde::Serialize)]
-struct Analysis {
-    yield_stress_lowest_rates: Option<rheo_models::flow::YieldStressEstimate>,
-    decreasing_in_data: Vec<rheo_models::flow::DecreasingBranch>,
-    decreasing_in_model: Vec<rheo_models::flow::DecreasingBranch>,
-    model_minimum: Option<rheo_models::flow::CurveMinimum>,
-}
-
-fn analyse(
-    model: &dyn CurveModel,
-    fit: &FitResult,
-    data: &CurveData,
-    lo: f64,
-    hi: f64,
-) -> Analysis {
-    let ok_range = hi > lo && lo > 0.0;
-    Analysis {
-        yield_stress_lowest_rates: yield_stress_estimate(data, 3).ok(),
-        decreasing_in_data: if data.err.is_some() {
-            decreasing_branches(data, 2.0)
-        } else {
-            Vec::new()
-        },
-        decreasing_in_model: if ok_range {
-            decreasing_branches_of_model(model, &fit.params, lo, hi, 2000).unwrap_or_default()
-        } else {
-            Vec::new()
-        },
-        model_minimum: if ok_range {
-            curve_minimum(model, &fit.params, lo, hi, 2000)
-                .ok()
-                .filter(|m| m.interior)
-        } else {
-            None
-        },
-    }
-}
-
-/// The warning for a fit that did not converge (stalled, or out of
-/// iterations), or `None`.
-fn fit_warning(model: &str, fit: &FitResult) -> Option<String> {
-    let flat = fit.flat_params();
-    let plateau = if flat.is_empty() {
-        String::new()
-    } else {
-        format!(
-            "; {} do not move the residuals (a plateau)",
-            flat.join(", ")
-        )
-    };
-    match fit.termination {
-        Termination::Stalled => Some(format!(
-            "fit of {model} stalled: the solver stopped improving after {} iterations and {} restarts, \
-             the scaled gradient is {:.3e}{plateau}; the parameters are not a minimum",
-            fit.iterations, fit.restarts, fit.scaled_gradient
-        )),
-        Termination::MaxIterations => Some(format!(
-            "fit of {model} hit the iteration limit after {} iterations, \
-             the scaled gradient is {:.3e}{plateau}; the parameters are not a minimum",
-            fit.iterations, fit.scaled_gradient
-        )),
-        Termination::ZeroResidual
-        | Termination::Gradient
-        | Termination::CostChange
-        | Termination::StepSize
-        | Termination::Precision => None,
-    }
-}
-
-fn print_fit(
-    model: &dyn CurveModel,
-    fit: &FitResult,
-    points: &[Point],
-    residuals: ResidualKind,
-    use_errors: bool,
-    a: &Analysis,
-) {
-    let kind = match residuals {
-        ResidualKind::Absolute => "absolute",
-        ResidualKind::Log => "log",
-        ResidualKind::Relative => "relative",
-    };
-    println!(
-        "model {}: {} points, residuals {kind}, stress errors {}",
-        model.name(),
-        points.len(),
-        if use_errors { "used" } else { "not used" }
-    );
-    let width = fit.param_names.iter().map(String::len).max().unwrap_or(0);
-    for j in 0..fit.params.len() {
-        let bound = if fit.at_bound[j] { "  (at bound)" } else { "" };
-        println!(
-            "  {:width$} = {:>13.6e} +- {:.3e}{bound}",
-            fit.param_names[j], fit.params[j], fit.std_errors[j]
-        );
-    }
-    println!(
-        "chi2 = {:.6e}, dof = {}, reduced chi2 = {:.4}, AIC = {:.4}, BIC = {:.4}",
-        fit.chi2, fit.dof, fit.reduced_chi2, fit.aic, fit.bic
-    );
-    println!(
-        "{} after {} iterations ({:?}); errors {}",
-        if fit.converged {
-            "converged"
-        } else {
-            "NOT converged"
-        },
-        fit.iterations,
-        fit.termination,
-        if fit.covariance_scaled {
-            "scaled by the reduced chi2"
-        } else {
-            "from the given stress errors"
-        }
-    );
-    if let Some(y) = a.yield_stress_lowest_rates {
-        println!(
-            "yield stress from the {} lowest rates (up to {:.3e}): {:.6e} +- {:.3e}",
-            y.n_points, y.max_rate, y.sigma_y, y.err
-        );
-    }
-    for b in &a.decreasing_in_data {
-        println!(
-            "data decrease beyond errors: rates {:.3e} .. {:.3e}, stress {:.4e} -> {:.4e} ({:.1} sigma)",
-            b.rate_start, b.rate_end, b.sigma_start, b.sigma_end, b.significance
-        );
-    }
-    for b in &a.decreasing_in_model {
-        println!(
-            "model decreasing branch: rates {:.3e} .. {:.3e}, stress {:.4e} -> {:.4e}",
-            b.rate_start, b.rate_end, b.sigma_start, b.sigma_end
-        );
-    }
-    if let Some(m) = a.model_minimum {
-        println!(
-            "model minimum: sigma = {:.6e} at gammadot = {:.4e}",
-            m.sigma, m.rate
-        );
     }
 }
 
@@ -680,46 +818,4 @@ fn check_single_curve(points: &[Point]) -> Result<()> {
         );
     }
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use rheo_models::lsq::{LeastSquaresProblem, LmOptions, levenberg_marquardt};
-
-    /// `y = a exp(-b x)` on `x = 1..10`, data from `a = 3, b = 0.5`.
-    struct Exp;
-
-    impl LeastSquaresProblem for Exp {
-        fn n_params(&self) -> usize {
-            2
-        }
-        fn n_residuals(&self) -> usize {
-            10
-        }
-        fn residuals(&self, p: &[f64], out: &mut [f64]) {
-            for (i, o) in out.iter_mut().enumerate() {
-                let x = 1.0 + i as f64;
-                *o = p[0] * (-p[1] * x).exp() - 3.0 * (-0.5 * x).exp();
-            }
-        }
-    }
-
-    #[test]
-    fn stalled_fit_gets_a_warning_and_converged_fit_none() {
-        // exp(-1000 x) vanishes on the data: without restarts the fit stalls.
-        let opts = LmOptions {
-            restarts: 0,
-            ..LmOptions::default()
-        };
-        let fit = levenberg_marquardt(&Exp, &[1.0, 1000.0], &[], &opts).unwrap();
-        let w = fit_warning("exp", &fit).expect("a warning");
-        assert!(w.starts_with("fit of exp stalled:"), "{w}");
-        assert!(w.contains("the scaled gradient is"), "{w}");
-        assert!(w.contains("p0, p1 do not move the residuals"), "{w}");
-        assert!(w.ends_with("the parameters are not a minimum"), "{w}");
-        let fit = levenberg_marquardt(&Exp, &[1.0, 0.1], &[], &LmOptions::default()).unwrap();
-        assert!(fit.converged);
-        assert_eq!(fit_warning("exp", &fit), None);
-    }
 }

@@ -1,10 +1,11 @@
 //! From campaign-table rows to flow curves, yield stresses and contact
 //! numbers, and the rheo-models fits the figures draw.
 
-use rheo_models::curve::{CurveData, FitOptions, ResidualKind, fit_curve};
+use rheo_models::curve::CurveData;
 use rheo_models::flow::{decreasing_branches, yield_stress_estimate};
 use rheo_models::lsq::FitResult;
 use rheo_models::models::{Bagnold, Fluidity, HerschelBulkley};
+use rheo_models::{FlowFitOptions, FlowPoint};
 use rheodisk_campaign::TableRow;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -72,9 +73,23 @@ impl Curve {
     }
 }
 
+/// The mean of `k` seeds' `(value, error)` and its error, as
+/// [`rheo_models::flow_fit::seed_mean`] (the one rule of `rheodisk fit` and
+/// the figures): the larger of the standard error of the mean over the
+/// seeds (`s / sqrt(k)`, `k >= 2`) and the propagated error
+/// `sqrt(sum err^2) / k`. Seeds that scatter more than their own errors say
+/// widen the error of their mean; one seed keeps its own error.
+pub fn seed_mean(values: &[(f64, f64)]) -> (f64, f64) {
+    let v: Vec<f64> = values.iter().map(|p| p.0).collect();
+    let e: Vec<Option<f64>> = values.iter().map(|p| Some(p.1)).collect();
+    let m = rheo_models::flow_fit::seed_mean(&v, &e);
+    (m.mean, m.err.unwrap_or(f64::NAN))
+}
+
 /// Rows grouped into flow curves. Several seeds of one state point are
-/// averaged (errors combined as for a mean of independent runs). Only one
-/// system size is used: the one with the most rows.
+/// averaged, with the error of [`seed_mean`] (the between-seed scatter or
+/// the propagated errors, whichever is larger). Only one system size is
+/// used: the one with the most rows.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Curves {
     /// System size used.
@@ -114,18 +129,17 @@ impl Curves {
                 let points = rates
                     .into_values()
                     .map(|rs| {
-                        let k = rs.len() as f64;
-                        let mean =
-                            |f: fn(&TableRow) -> f64| rs.iter().map(|r| f(r)).sum::<f64>() / k;
-                        let err = |f: fn(&TableRow) -> f64| {
-                            rs.iter().map(|r| f(r).powi(2)).sum::<f64>().sqrt() / k
-                        };
+                        let sigma: Vec<(f64, f64)> =
+                            rs.iter().map(|r| (r.sigma, r.sigma_err)).collect();
+                        let z: Vec<(f64, f64)> = rs.iter().map(|r| (r.z, r.z_err)).collect();
+                        let (sigma, sigma_err) = seed_mean(&sigma);
+                        let (z, z_err) = seed_mean(&z);
                         RatePoint {
                             gammadot: rs[0].gammadot,
-                            sigma: mean(|r| r.sigma),
-                            sigma_err: err(|r| r.sigma_err),
-                            z: mean(|r| r.z),
-                            z_err: err(|r| r.z_err),
+                            sigma,
+                            sigma_err,
+                            z,
+                            z_err,
                         }
                     })
                     .collect();
@@ -307,14 +321,29 @@ pub struct CurveFits {
 pub const BAGNOLD_MAX_RATE: f64 = 1e-3;
 
 /// Fits Herschel-Bulkley, and the fluidity model (u > 0) or Bagnold (u = 0,
-/// on the rates up to [`BAGNOLD_MAX_RATE`]) in log residuals weighted by the
-/// errors.
+/// on the rates up to [`BAGNOLD_MAX_RATE`]) through the one flow-curve path
+/// of `rheodisk fit` ([`rheo_models::fit_flow_curve`] with its default
+/// options: log residuals of seed averages, weighted by their errors).
 pub fn fit_flow_curve(c: &Curve) -> CurveFits {
     let data = c.stress_data();
     // A model that cannot follow the data (Herschel-Bulkley on a
     // non-monotonic curve) still gives its best line, marked unconverged.
-    let mut opts = FitOptions::with_residuals(ResidualKind::Log);
+    let mut opts = FlowFitOptions::default();
     opts.lm.accept_unconverged = true;
+    let fit_curve = |model: &dyn rheo_models::CurveModel,
+                     d: &CurveData,
+                     opts: &FlowFitOptions|
+     -> rheo_models::Result<FitResult> {
+        let points: Vec<FlowPoint> = (0..d.len())
+            .map(|i| FlowPoint {
+                gammadot: d.x[i],
+                sigma: d.y[i],
+                err: d.err.as_ref().map(|e| e[i]),
+                seed: None,
+            })
+            .collect();
+        rheo_models::fit_flow_curve(model, &points, opts).map(|f| f.fit)
+    };
     let few = |d: &CurveData| {
         format!(
             "{} rates with sigma > 0, at least {MIN_FIT_POINTS} needed",
@@ -456,5 +485,24 @@ mod tests {
         assert_eq!(bagnold.n_points, 5);
         let eta = bagnold.params["eta"];
         assert!((eta - 2.0).abs() < 1e-6, "eta = {eta}");
+    }
+}
+
+#[cfg(test)]
+mod seed_tests {
+    use super::seed_mean;
+
+    #[test]
+    fn a_seed_mean_carries_the_larger_of_scatter_and_propagated_errors() {
+        // Three seeds scattering far beyond their errors: the standard error
+        // of the mean, s / sqrt(3) with s = 1, wins.
+        let (m, e) = seed_mean(&[(1.0, 0.01), (2.0, 0.01), (3.0, 0.01)]);
+        assert!((m - 2.0).abs() < 1e-15);
+        assert!((e - 1.0 / 3f64.sqrt()).abs() < 1e-12, "{e}");
+        // Seeds that agree within their errors: the propagated error wins.
+        let (_, e) = seed_mean(&[(1.0, 0.3), (1.0, 0.4)]);
+        assert!((e - 0.25).abs() < 1e-12, "{e}");
+        // One seed keeps its own error.
+        assert_eq!(seed_mean(&[(5.0, 0.2)]), (5.0, 0.2));
     }
 }

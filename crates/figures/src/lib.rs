@@ -37,6 +37,7 @@ pub mod plot;
 pub mod runs;
 pub mod stress;
 pub mod text;
+pub mod validation;
 
 use analysis::{Curves, LowRate, low_rate};
 use figures::Figure;
@@ -60,6 +61,12 @@ pub const FIGURES: [&str; 8] = [
     "fig4a_yield_stress_collapse",
     "fig4b_connectivity_collapse",
 ];
+
+/// The study's numbers against the campaign's (Markdown table), beside the
+/// figures ([`validation`]).
+pub const VALIDATION_FILE: &str = "validation.md";
+/// The same as JSON.
+pub const VALIDATION_JSON: &str = "validation.json";
 
 /// File with the fitted parameters, beside the figures.
 pub const FITS_FILE: &str = "fits.json";
@@ -269,7 +276,19 @@ pub fn draw_figures_with(
             }
         }
     }
-    let path = write_json(&out.join(FITS_FILE), &Value::Object(fits))?;
+    let fits = Value::Object(fits);
+    let (md, table) = validation::validation(&fits, &lows);
+    write_json(&out.join(VALIDATION_JSON), &table)?;
+    let md_path = out.join(VALIDATION_FILE);
+    std::fs::write(&md_path, md).map_err(|source| FigureError::Io {
+        path: md_path.clone(),
+        source,
+    })?;
+    notes.push(format!(
+        "the study's numbers against these: {}",
+        md_path.display()
+    ));
+    let path = write_json(&out.join(FITS_FILE), &fits)?;
     Ok(Report {
         drawn,
         skipped,

@@ -6,7 +6,7 @@
 //! packing fraction.
 
 use crate::error::{ModelError, Result};
-use crate::lsq::{Bound, FitResult, LeastSquaresProblem, LmOptions, levenberg_marquardt};
+use crate::lsq::{Bound, FitResult, LeastSquaresProblem, LmOptions, levenberg_marquardt_fixed};
 use faer::Mat;
 use serde::{Deserialize, Serialize};
 
@@ -333,7 +333,7 @@ impl<M: CurveModel + ?Sized> LeastSquaresProblem for CurveProblem<'_, M> {
 /// # Errors
 /// [`ModelError::TooFewPoints`], [`ModelError::NonPositiveRate`],
 /// [`ModelError::NonPositive`], [`ModelError::WrongParamCount`] and the
-/// solver's errors (see [`levenberg_marquardt`]).
+/// solver's errors (see [`crate::lsq::levenberg_marquardt`]).
 ///
 /// ```
 /// use rheo_models::curve::{CurveData, FitOptions, fit_curve};
@@ -350,7 +350,27 @@ pub fn fit_curve<M: CurveModel + ?Sized>(
     data: &CurveData,
     opts: &FitOptions,
 ) -> Result<FitResult> {
-    let m = model.n_params();
+    fit_curve_fixed(model, data, opts, &[])
+}
+
+/// [`fit_curve`] with the parameters `j` where `fixed[j]` is `Some(v)` held
+/// at `v` (empty: none; see [`crate::lsq::levenberg_marquardt_fixed`]). The
+/// point counts are checked against the free parameters.
+///
+/// # Errors
+/// As [`fit_curve`], and [`ModelError::AllFixed`].
+pub fn fit_curve_fixed<M: CurveModel + ?Sized>(
+    model: &M,
+    data: &CurveData,
+    opts: &FitOptions,
+    fixed: &[Option<f64>],
+) -> Result<FitResult> {
+    let m = model.n_params()
+        - fixed
+            .iter()
+            .filter(|f| f.is_some())
+            .count()
+            .min(model.n_params());
     if data.is_empty() {
         return Err(ModelError::Empty);
     }
@@ -384,7 +404,43 @@ pub fn fit_curve<M: CurveModel + ?Sized>(
         None => model.bounds(),
     };
     let problem = CurveProblem::new(model, data, opts.residuals);
-    levenberg_marquardt(&problem, &start, &bounds, &opts.lm)
+    levenberg_marquardt_fixed(&problem, &start, &bounds, fixed, &opts.lm)
+}
+
+/// Per-point residuals of `params` on `data`: the misfit in the space of
+/// the residual kind (`y - f`, or `ln y - ln f` for log residuals) and the
+/// weighted residual the solver squares (that misfit divided by the point's
+/// scale, see [`ResidualKind`]).
+///
+/// ```
+/// use rheo_models::curve::{CurveData, ResidualKind, point_residuals};
+/// use rheo_models::models::PowerLaw;
+/// let data = CurveData::new(vec![1.0], vec![2.0], Some(vec![0.5])).unwrap();
+/// let r = point_residuals(&PowerLaw, &[1.0, 1.0], &data, ResidualKind::Absolute);
+/// assert_eq!(r, vec![(1.0, 2.0)]);
+/// ```
+#[must_use]
+pub fn point_residuals<M: CurveModel + ?Sized>(
+    model: &M,
+    params: &[f64],
+    data: &CurveData,
+    kind: ResidualKind,
+) -> Vec<(f64, f64)> {
+    let problem = CurveProblem::new(model, data, kind);
+    let mut w = vec![0.0; data.len()];
+    problem.residuals(params, &mut w);
+    (0..data.len())
+        .map(|i| {
+            let f = model.eval(params, data.x[i]);
+            let y = data.y[i];
+            let d = match kind {
+                ResidualKind::Log if f > 0.0 && y > 0.0 => y.ln() - f.ln(),
+                ResidualKind::Log => f64::NAN,
+                _ => y - f,
+            };
+            (d, w[i])
+        })
+        .collect()
 }
 
 /// Weighted linear least squares on one or two basis functions with

@@ -141,6 +141,36 @@ pub enum ModelError {
         /// Upper end.
         upper: f64,
     },
+    /// A parameter name that the model (or joint fit) does not have.
+    #[error("unknown parameter `{name}`; allowed: {}", allowed.join(", "))]
+    UnknownParameter {
+        /// The name given.
+        name: String,
+        /// The parameter names of the fit.
+        allowed: Vec<String>,
+    },
+    /// A parameter given twice, or both fixed and bounded.
+    #[error("parameter `{name}` is given twice ({what})")]
+    DuplicateParameter {
+        /// The parameter name.
+        name: String,
+        /// Where (`start`, `fixed`, `bound`).
+        what: &'static str,
+    },
+    /// Every parameter is fixed: nothing is left to fit.
+    #[error("all {params} parameters are fixed: nothing to fit")]
+    AllFixed {
+        /// Number of parameters.
+        params: usize,
+    },
+    /// A text specification (`name=value`, `lower:upper`) that does not parse.
+    #[error("`{text}` is not {expected}")]
+    InvalidSpec {
+        /// The text given.
+        text: String,
+        /// What was expected, with an example.
+        expected: &'static str,
+    },
     /// The ODE integrator could not keep the error within tolerance.
     #[error("ODE step size underflow at t = {t} (h = {step})")]
     StepSizeUnderflow {

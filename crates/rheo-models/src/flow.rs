@@ -353,3 +353,78 @@ pub fn model_curve<M: CurveModel + ?Sized>(
         .map(|g| (g, model.eval(params, g)))
         .collect())
 }
+
+/// What `rheodisk fit` reports about a fitted flow curve besides the fit.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CurveAnalysis {
+    /// [`yield_stress_estimate`] from the 3 lowest rates.
+    pub yield_stress_lowest_rates: Option<YieldStressEstimate>,
+    /// [`decreasing_branches`] beyond 2 combined errors (data with errors).
+    pub decreasing_in_data: Vec<DecreasingBranch>,
+    /// [`decreasing_branches_of_model`] over the range of the data.
+    pub decreasing_in_model: Vec<DecreasingBranch>,
+    /// [`curve_minimum`] of the model, if it lies inside the range.
+    pub model_minimum: Option<CurveMinimum>,
+}
+
+impl CurveAnalysis {
+    /// Analyses `data` and the model with `params` over the range of `data`
+    /// (2000 grid points for the model).
+    #[must_use]
+    pub fn new<M: CurveModel + ?Sized>(model: &M, params: &[f64], data: &CurveData) -> Self {
+        let lo = data.x.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = data.x.iter().copied().fold(0.0, f64::max);
+        let ok_range = hi > lo && lo > 0.0;
+        CurveAnalysis {
+            yield_stress_lowest_rates: yield_stress_estimate(data, 3).ok(),
+            decreasing_in_data: if data.err.is_some() {
+                decreasing_branches(data, 2.0)
+            } else {
+                Vec::new()
+            },
+            decreasing_in_model: if ok_range {
+                decreasing_branches_of_model(model, params, lo, hi, 2000).unwrap_or_default()
+            } else {
+                Vec::new()
+            },
+            model_minimum: if ok_range {
+                curve_minimum(model, params, lo, hi, 2000)
+                    .ok()
+                    .filter(|m| m.interior)
+            } else {
+                None
+            },
+        }
+    }
+
+    /// One line of text per finding.
+    #[must_use]
+    pub fn lines(&self) -> Vec<String> {
+        let mut v = Vec::new();
+        if let Some(y) = self.yield_stress_lowest_rates {
+            v.push(format!(
+                "yield stress from the {} lowest rates (up to {:.3e}): {:.6e} +- {:.3e}",
+                y.n_points, y.max_rate, y.sigma_y, y.err
+            ));
+        }
+        for b in &self.decreasing_in_data {
+            v.push(format!(
+                "data decrease beyond errors: rates {:.3e} .. {:.3e}, stress {:.4e} -> {:.4e} ({:.1} sigma)",
+                b.rate_start, b.rate_end, b.sigma_start, b.sigma_end, b.significance
+            ));
+        }
+        for b in &self.decreasing_in_model {
+            v.push(format!(
+                "model decreasing branch: rates {:.3e} .. {:.3e}, stress {:.4e} -> {:.4e}",
+                b.rate_start, b.rate_end, b.sigma_start, b.sigma_end
+            ));
+        }
+        if let Some(m) = self.model_minimum {
+            v.push(format!(
+                "model minimum: sigma = {:.6e} at gammadot = {:.4e}",
+                m.sigma, m.rate
+            ));
+        }
+        v
+    }
+}

@@ -21,7 +21,7 @@
 use crate::curve::{CurveData, FitOptions, ResidualKind, fit_curve};
 use crate::error::{ModelError, Result};
 use crate::lambert::{w0_over_x, w0_over_x_derivative};
-use crate::lsq::{Bound, FitResult, LeastSquaresProblem, levenberg_marquardt};
+use crate::lsq::{Bound, FitResult, LeastSquaresProblem, levenberg_marquardt_fixed};
 use crate::models::Fluidity;
 use faer::Mat;
 use serde::{Deserialize, Serialize};
@@ -163,14 +163,7 @@ impl LeastSquaresProblem for JointProblem<'_> {
         self.curves.iter().all(|c| c.data.err.is_some())
     }
     fn param_names(&self) -> Vec<String> {
-        let k = self.n_curves();
-        let mut names = vec!["c".to_string()];
-        names.extend((0..k).map(|i| format!("sigma_y[{i}]")));
-        match self.sharing {
-            EtaSharing::PerCurve => names.extend((0..k).map(|i| format!("eta[{i}]"))),
-            EtaSharing::Shared => names.push("eta".to_string()),
-        }
-        names
+        joint_param_names(self.n_curves(), self.sharing)
     }
 }
 
@@ -207,6 +200,44 @@ pub fn fit_fluidity_joint(
     sharing: EtaSharing,
     opts: &FitOptions,
 ) -> Result<JointFluidityFit> {
+    fit_fluidity_joint_fixed(curves, sharing, opts, &[])
+}
+
+/// Names of the parameters of a joint fluidity fit of `n_curves` curves, in
+/// order (see the module docs): `c`, `sigma_y[k]`, `eta[k]` or `eta`.
+#[must_use]
+pub fn joint_param_names(n_curves: usize, sharing: EtaSharing) -> Vec<String> {
+    let mut names = vec!["c".to_string()];
+    names.extend((0..n_curves).map(|i| format!("sigma_y[{i}]")));
+    match sharing {
+        EtaSharing::PerCurve => names.extend((0..n_curves).map(|i| format!("eta[{i}]"))),
+        EtaSharing::Shared => names.push("eta".to_string()),
+    }
+    names
+}
+
+/// The starting point [`fit_fluidity_joint`] uses without `opts.start`:
+/// separate fits of each curve, `c` the geometric mean of `tau_k u_k`.
+#[must_use]
+pub fn joint_start_point(
+    curves: &[LabelledCurve],
+    sharing: EtaSharing,
+    opts: &FitOptions,
+) -> Vec<f64> {
+    joint_start(curves, sharing, opts)
+}
+
+/// [`fit_fluidity_joint`] with the parameters `j` where `fixed[j]` is
+/// `Some(v)` held at `v` (empty: none; order as [`joint_param_names`]).
+///
+/// # Errors
+/// As [`fit_fluidity_joint`], and [`ModelError::AllFixed`].
+pub fn fit_fluidity_joint_fixed(
+    curves: &[LabelledCurve],
+    sharing: EtaSharing,
+    opts: &FitOptions,
+    fixed: &[Option<f64>],
+) -> Result<JointFluidityFit> {
     if curves.is_empty() {
         return Err(ModelError::Empty);
     }
@@ -233,7 +264,12 @@ pub fn fit_fluidity_joint(
         offsets,
         n,
     };
-    let m = problem.n_params();
+    let m = problem.n_params()
+        - fixed
+            .iter()
+            .filter(|f| f.is_some())
+            .count()
+            .min(problem.n_params());
     if n <= m {
         return Err(ModelError::TooFewPoints {
             points: n,
@@ -247,8 +283,8 @@ pub fn fit_fluidity_joint(
     let bounds = opts
         .bounds
         .clone()
-        .unwrap_or_else(|| vec![Bound::NON_NEGATIVE; m]);
-    let fit = levenberg_marquardt(&problem, &start, &bounds, &opts.lm)?;
+        .unwrap_or_else(|| vec![Bound::NON_NEGATIVE; problem.n_params()]);
+    let fit = levenberg_marquardt_fixed(&problem, &start, &bounds, fixed, &opts.lm)?;
     let (c, c_err) = (fit.params[0], fit.std_errors[0]);
     let per_curve = curves
         .iter()

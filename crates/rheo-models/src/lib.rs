@@ -11,6 +11,15 @@
 //! - [`models`]: flow curves `sigma(gammadot)`: Herschel-Bulkley, Bingham,
 //!   power law, Bagnold and the Lambert-W fluidity model (Eq. 3 of Irani,
 //!   Chaudhuri, Heussinger, PRL 112, 188303 (2014)).
+//! - [`flow_fit`]: the one fitting path for flow curves (seed averages,
+//!   residual kind, start/fixed/bounds by name), used by `rheodisk fit` and
+//!   `rheodisk figures`: [`flow_fit::fit_flow_curve`],
+//!   [`flow_fit::fit_flow_joint`].
+//! - [`report`]: parameters with errors or "at bound", flags, AIC/BIC by
+//!   name, correlations, an lmfit-style text report.
+//! - [`params`]: start values, fixed values and bounds by parameter name.
+//! - [`connectivity`]: the connectivity collapse fitted where the law
+//!   applies (weak attraction, linear part).
 //! - [`joint`]: the fluidity model fitted to several curves with
 //!   `tau = c / u` and a shared `c`.
 //! - [`scaling`]: the jamming scaling laws and the collapse coordinates.
@@ -31,16 +40,22 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod connectivity;
 pub mod curve;
 pub mod error;
 pub mod flow;
+pub mod flow_fit;
 pub mod joint;
 pub mod lambert;
 pub mod lsq;
 pub mod models;
 pub mod ode;
+pub mod params;
+pub mod report;
 pub mod scaling;
 
 pub use curve::{CurveData, CurveModel, FitOptions, ResidualKind, fit_curve};
 pub use error::{ModelError, Result};
+pub use flow_fit::{FlowFit, FlowFitOptions, FlowPoint, SeedTreatment, fit_flow_curve};
 pub use lsq::{Bound, FitResult, LeastSquaresProblem, LmOptions, levenberg_marquardt};
+pub use report::{CHI2_R_FLAG, FitFlag, FitReport};

@@ -88,12 +88,14 @@
 //! of residual and weighting; the lower value is preferred.
 
 mod eval;
+mod fixed;
 mod linalg;
 mod restart;
 mod run;
 mod stationarity;
 
 pub use eval::finite_difference_jacobian;
+pub use fixed::levenberg_marquardt_fixed;
 use linalg::covariance_from_jacobian;
 
 use crate::error::{ModelError, Result};
@@ -320,9 +322,12 @@ pub struct FitResult {
     pub dof: usize,
     /// `chi2 / dof`.
     pub reduced_chi2: f64,
-    /// Akaike information criterion (see the module docs for the convention).
+    /// Akaike information criterion: `chi2 + 2k` when the covariance is not
+    /// scaled (known errors), else `n ln(chi2 / n) + 2k` (see the module
+    /// docs; [`crate::report::InformationCriteria`] gives both, named).
     pub aic: f64,
-    /// Bayesian information criterion (see the module docs).
+    /// Bayesian information criterion: `chi2 + k ln n` (known errors), else
+    /// `n ln(chi2 / n) + k ln n`.
     pub bic: f64,
     /// Iterations (Jacobian evaluations) taken.
     pub iterations: usize,

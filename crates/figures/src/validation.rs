@@ -1,0 +1,313 @@
+//! The study's numbers against rheodisk's: `validation.md` and
+//! `validation.json`, written by [`crate::draw_figures`] beside the figures.
+//!
+//! Each row gives a number the study quotes, its value there, rheodisk's
+//! value with its standard error and the fit's reduced chi-square, the
+//! deviation in units of the error, and how the value was obtained (which
+//! points, which law, which weights), all read from the fits of figures 2,
+//! 3c, 4a and 4b. A number whose fit was skipped says why.
+
+use crate::analysis::LowRate;
+use serde_json::{Value, json};
+
+/// The numbers the study quotes (Irani, Chaudhuri & Heussinger, PRL 112,
+/// 188303 (2014)): `(key, name, value, where)`.
+pub const STUDY: [(&str, &str, f64, &str); 6] = [
+    (
+        "phi_J",
+        "phi_J (yield-stress law)",
+        0.843,
+        "sigma_y = A (phi - phi_J)^alpha, u = 0 (figure 2)",
+    ),
+    (
+        "alpha",
+        "alpha",
+        1.04,
+        "sigma_y = A (phi - phi_J)^alpha, u = 0 (figure 2)",
+    ),
+    (
+        "zeta_0",
+        "zeta_0",
+        3.78,
+        "z_0 - 4 = zeta_0 (phi - phi_J)^(1/2), u = 0 (figure 3)",
+    ),
+    (
+        "phi_J_contacts",
+        "phi_J (contact law)",
+        0.843,
+        "z_0 - 4 = zeta_0 (phi - phi_J)^(1/2), u = 0 (figure 3)",
+    ),
+    (
+        "z0_attractive",
+        "z_0 below jamming, u > 0",
+        4.0,
+        "z_0 near z_iso = 4 for attractive packings below phi_J (figure 3)",
+    ),
+    (
+        "c_a",
+        "c_a (tau_a = c_a / u)",
+        0.5,
+        "the connectivity collapse z_0 - z against gammadot tau_a (figure 4b)",
+    ),
+];
+
+/// Deviation (in errors) beyond which a row says the numbers disagree.
+pub const DISAGREE_SIGMAS: f64 = 3.0;
+
+/// One row of the table.
+#[derive(Debug, Clone, PartialEq)]
+struct Row {
+    key: &'static str,
+    name: &'static str,
+    study: f64,
+    value: Option<f64>,
+    err: Option<f64>,
+    chi2_r: Option<f64>,
+    how: String,
+}
+
+impl Row {
+    fn deviation(&self) -> Option<f64> {
+        match (self.value, self.err) {
+            (Some(v), Some(e)) if e > 0.0 && e.is_finite() => Some((v - self.study) / e),
+            _ => None,
+        }
+    }
+
+    fn verdict(&self) -> &'static str {
+        match (self.value, self.deviation()) {
+            (None, _) => "not measured",
+            (Some(_), None) => "no error",
+            (Some(_), Some(d)) if d.abs() <= 2.0 => "agrees",
+            (Some(_), Some(d)) if d.abs() <= DISAGREE_SIGMAS => "marginal",
+            _ => "disagrees",
+        }
+    }
+}
+
+fn num(v: Option<f64>) -> String {
+    v.map_or("—".into(), |x| {
+        if x != 0.0 && (x.abs() < 1e-3 || x.abs() >= 1e4) {
+            format!("{x:.3e}")
+        } else {
+            format!("{x:.4}")
+        }
+    })
+}
+
+fn skipped(v: &Value) -> Option<String> {
+    v.get("skipped").and_then(Value::as_str).map(str::to_owned)
+}
+
+/// A law's parameter from a fit summary's JSON (`params`, `errors`,
+/// `reduced_chi2`), with the source description.
+fn law_param(fit: &Value, name: &str) -> (Option<f64>, Option<f64>, Option<f64>) {
+    (
+        fit["params"][name].as_f64(),
+        fit["errors"][name].as_f64(),
+        fit["reduced_chi2"].as_f64(),
+    )
+}
+
+fn rows(fits: &Value, lows: &[LowRate]) -> Vec<Row> {
+    let mut out = Vec::new();
+    let row = |key: &'static str| {
+        let (_, name, study, _) = *STUDY.iter().find(|s| s.0 == key).expect("a study number");
+        Row {
+            key,
+            name,
+            study,
+            value: None,
+            err: None,
+            chi2_r: None,
+            how: String::new(),
+        }
+    };
+    // Figure 2: the repulsive yield-stress law.
+    let law = &fits["fig2_yield_stress"]["repulsive_law"];
+    for (key, param) in [("phi_J", "phi_J"), ("alpha", "alpha")] {
+        let mut r = row(key);
+        match skipped(law).or_else(|| skipped(&fits["fig2_yield_stress"])) {
+            Some(why) => r.how = format!("not fitted: {why}"),
+            None => {
+                (r.value, r.err, r.chi2_r) = law_param(law, param);
+                r.how = format!(
+                    "{} fitted to sigma_y of the {} packing fractions of u = {} with a plateau at the lowest rate (slope below {}), weights 1/err^2{}",
+                    law["law"].as_str().unwrap_or("the law"),
+                    law["n_points"].as_u64().unwrap_or(0),
+                    law["fitted_on_u"].as_f64().unwrap_or(f64::NAN),
+                    fits["fig2_yield_stress"]["yield_slope_threshold"]
+                        .as_f64()
+                        .unwrap_or(f64::NAN),
+                    law["note"]
+                        .as_str()
+                        .map_or(String::new(), |n| format!("; {n}"))
+                );
+                if param == "alpha" && r.err == Some(0.0) {
+                    r.err = None;
+                }
+            }
+        }
+        out.push(r);
+    }
+    // Figure 3c: the contact law.
+    let contact = &fits["fig3c_z0_vs_phi"]["contact_law"];
+    for (key, param) in [("zeta_0", "zeta_0"), ("phi_J_contacts", "phi_J")] {
+        let mut r = row(key);
+        match skipped(contact).or_else(|| skipped(&fits["fig3c_z0_vs_phi"])) {
+            Some(why) => r.how = format!("not fitted: {why}"),
+            None => {
+                let fit = &contact["fit"];
+                (r.value, r.err, r.chi2_r) = law_param(fit, param);
+                r.how = format!(
+                    "z_0 - 4 = zeta_0 (phi - phi_J)^(1/2) fitted to z at the lowest rate of the {} packing fractions of u = {} with z_0 > 4, weights 1/err^2",
+                    fit["n_points"].as_u64().unwrap_or(0),
+                    contact["fitted_on_u"].as_f64().unwrap_or(f64::NAN)
+                );
+            }
+        }
+        out.push(r);
+    }
+    // z_0 of attractive packings below jamming.
+    let mut r = row("z0_attractive");
+    let phi_j = out[0].value.unwrap_or(0.843);
+    let below: Vec<&LowRate> = lows
+        .iter()
+        .filter(|l| l.u > 0.0 && l.phi < phi_j && l.z0.is_finite())
+        .collect();
+    if below.len() >= 2 {
+        let k = below.len() as f64;
+        let mean = below.iter().map(|l| l.z0).sum::<f64>() / k;
+        let var = below.iter().map(|l| (l.z0 - mean).powi(2)).sum::<f64>() / (k - 1.0);
+        r.value = Some(mean);
+        r.err = Some((var / k).sqrt());
+        let (lo, hi) = below
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |a, l| {
+                (a.0.min(l.z0), a.1.max(l.z0))
+            });
+        let rates = below.iter().map(|l| l.rate).fold(f64::INFINITY, f64::min);
+        r.how = format!(
+            "mean of z at the lowest rate over the {} curves with u > 0 and phi < phi_J = {:.4} (range {lo:.3} ... {hi:.3}; lowest rate {rates:e}); error: standard error of that mean",
+            below.len(),
+            phi_j
+        );
+    } else {
+        r.how = "not measured: fewer than 2 curves with u > 0 below phi_J".into();
+    }
+    out.push(r);
+    // Figure 4b: the connectivity collapse.
+    let mut r = row("c_a");
+    let fig4b = &fits["fig4b_connectivity_collapse"];
+    match skipped(fig4b) {
+        Some(why) => r.how = format!("not fitted: {why}"),
+        None => {
+            r.value = fig4b["c_a"].as_f64();
+            r.err = fig4b["fit"]["errors"]["c_a"].as_f64();
+            r.chi2_r = fig4b["fit"]["reduced_chi2"].as_f64();
+            r.how = format!(
+                "{}; {} curves",
+                fig4b["law"].as_str().unwrap_or("joint fit"),
+                fig4b["curves"].as_array().map_or(0, Vec::len)
+            );
+        }
+    }
+    out.push(r);
+    out
+}
+
+/// The validation table of `fits` (the content of `fits.json`) and the
+/// low-rate points, as Markdown and as JSON.
+pub fn validation(fits: &Value, lows: &[LowRate]) -> (String, Value) {
+    let rows = rows(fits, lows);
+    let mut md = String::from(
+        "# The study's numbers, measured\n\n\
+         Irani, Chaudhuri & Heussinger, PRL 112, 188303 (2014), against this campaign \
+         (`rheodisk figures`). Errors are standard errors of the fits (seed averages \
+         carry the larger of the between-seed scatter and the propagated errors); \
+         `dev` is (rheodisk - study) / error; a row agrees within 2 errors, is marginal \
+         within 3, and disagrees beyond.\n\n\
+         | number | study | rheodisk | error | chi2_r | dev | verdict | how |\n\
+         |---|---|---|---|---|---|---|---|\n",
+    );
+    let mut json_rows = Vec::new();
+    for r in &rows {
+        md.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            r.name,
+            r.study,
+            num(r.value),
+            num(r.err),
+            r.chi2_r.map_or("—".into(), |c| format!("{c:.2}")),
+            r.deviation().map_or("—".into(), |d| format!("{d:+.1}")),
+            r.verdict(),
+            r.how
+        ));
+        json_rows.push(json!({
+            "key": r.key, "name": r.name, "study": r.study, "value": r.value,
+            "error": r.err, "reduced_chi2": r.chi2_r, "deviation": r.deviation(),
+            "verdict": r.verdict(), "how": r.how,
+        }));
+    }
+    let wheres: Vec<String> = STUDY
+        .iter()
+        .map(|(_, name, v, w)| format!("- {name} = {v}: {w}"))
+        .collect();
+    md.push_str(&format!(
+        "\nWhere the study's numbers come from:\n\n{}\n",
+        wheres.join("\n")
+    ));
+    let plateau = &fits["fig4a_yield_stress_collapse"];
+    if skipped(plateau).is_none() && !plateau.is_null() {
+        md.push_str(&format!(
+            "\nEq. 2 collapse (figure 4a): repulsive plateau A = {}, attractive slope-1 prefactor {}, {} points, with phi_J and alpha from {}.\n",
+            num(plateau["plateau_A"].as_f64()),
+            num(plateau["slope1_prefactor"].as_f64()),
+            plateau["points"].as_array().map_or(0, Vec::len),
+            plateau["source"].as_str().unwrap_or("the yield-stress law")
+        ));
+    }
+    (
+        md,
+        json!({ "study": "Irani, Chaudhuri & Heussinger, PRL 112, 188303 (2014)",
+                "disagree_sigmas": DISAGREE_SIGMAS, "rows": json_rows }),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fits(phi_j: f64, err: f64) -> Value {
+        json!({
+            "fig2_yield_stress": {
+                "yield_slope_threshold": 0.1,
+                "repulsive_law": { "law": "A (phi - phi_J)^alpha", "fitted_on_u": 0.0,
+                    "params": { "A": 0.1, "phi_J": phi_j, "alpha": 1.1 },
+                    "errors": { "A": 0.01, "phi_J": err, "alpha": 0.05 },
+                    "reduced_chi2": 1.2, "n_points": 7 }
+            },
+            "fig3c_z0_vs_phi": { "contact_law": { "skipped": "no u with 3 or more packing fractions where z_0 > 4" } },
+            "fig4b_connectivity_collapse": { "skipped": "no weak attraction" },
+        })
+    }
+
+    #[test]
+    fn rows_say_agree_disagree_or_why_not_measured() {
+        let (md, v) = validation(&fits(0.8435, 0.001), &[]);
+        let rows = v["rows"].as_array().unwrap();
+        assert_eq!(rows.len(), STUDY.len());
+        assert_eq!(rows[0]["verdict"], "agrees");
+        // alpha = 1.1 +- 0.05 against 1.04: 1.2 errors.
+        assert_eq!(rows[1]["verdict"], "agrees");
+        assert!((rows[1]["deviation"].as_f64().unwrap() - 1.2).abs() < 1e-9);
+        assert_eq!(rows[2]["verdict"], "not measured");
+        assert!(rows[2]["how"].as_str().unwrap().contains("z_0 > 4"));
+        assert!(
+            md.contains("| phi_J (yield-stress law) | 0.843 | 0.8435 |"),
+            "{md}"
+        );
+        let (_, v) = validation(&fits(0.90, 0.01), &[]);
+        assert_eq!(v["rows"][0]["verdict"], "disagrees");
+    }
+}
