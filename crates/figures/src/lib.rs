@@ -47,7 +47,6 @@ use rheodisk_campaign::TableRow;
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
 
-pub use figures::scaling::CONNECTIVITY_RATES;
 pub use figures::{FIT_GRID, FLAG_CHI2_R, fit_flag};
 
 /// Stems of the figures, in order.

@@ -203,12 +203,23 @@ fn rows(fits: &Value, lows: &[LowRate]) -> Vec<Row> {
         Some(why) => r.how = format!("not fitted: {why}"),
         None => {
             r.value = fig4b["c_a"].as_f64();
-            r.err = fig4b["fit"]["errors"]["c_a"].as_f64();
+            r.err = fig4b["c_a_err"].as_f64();
             r.chi2_r = fig4b["fit"]["reduced_chi2"].as_f64();
+            let range = |k: &str| {
+                fig4b[k].as_array().map_or("?".into(), |v| {
+                    format!(
+                        "{:.2e} ... {:.2e}",
+                        v[0].as_f64().unwrap_or(f64::NAN),
+                        v[1].as_f64().unwrap_or(f64::NAN)
+                    )
+                })
+            };
             r.how = format!(
-                "{}; {} curves",
+                "{}; {} curves, valid for u = {} and gammadot tau_a = {}",
                 fig4b["law"].as_str().unwrap_or("joint fit"),
-                fig4b["curves"].as_array().map_or(0, Vec::len)
+                fig4b["curves"].as_array().map_or(0, Vec::len),
+                range("u_range"),
+                range("gammadot_tau_a_range")
             );
         }
     }

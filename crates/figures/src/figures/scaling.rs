@@ -6,7 +6,6 @@ use crate::DEFAULT_PHI_J;
 use crate::analysis::{self, Curve, Curves, FitSummary, LowRate};
 use crate::plot::{Line, LineKind, Plot, Series, Stroke};
 use rheo_models::curve::{CurveData, CurveModel, FitOptions, ResidualKind, fit_curve, log_grid};
-use rheo_models::joint::LabelledCurve;
 use rheo_models::lsq::Bound;
 use rheo_models::scaling::{
     self, ContactScaling, JammingPowerLaw, RatePoint, YieldPoint, Z_ISO, connectivity_collapse,
@@ -368,43 +367,58 @@ pub(crate) fn fig4a(lows: &[LowRate], jamming: Option<(f64, f64, f64)>) -> Figur
     ))
 }
 
-/// Rates per curve used in the connectivity fit: the lowest ones, where
-/// `z` falls linearly with the rate.
-pub const CONNECTIVITY_RATES: usize = 4;
-
 pub(crate) fn fig4b(curves: &Curves) -> Figure {
-    let set: Vec<&Curve> = curves
+    use rheo_models::connectivity::{ConnectivityRow, ConnectivityRule, fit_connectivity_collapse};
+    let attractive: Vec<&Curve> = curves
         .curves
         .iter()
-        .filter(|c| c.u > 0.0 && c.points.len() >= 3)
+        .filter(|c| c.u > 0.0 && c.points.len() >= 2)
         .collect();
-    if set.len() < 2 {
-        return Err(format!(
-            "needs 2 or more curves with u > 0 and 3 or more rates (found {})",
-            set.len()
-        ));
-    }
-    let labelled: Vec<LabelledCurve> = set
+    // Every rate of every attractive curve goes in; the law's rule picks
+    // the weak attractions and the linear part of z_0 - z.
+    let rows: Vec<ConnectivityRow> = attractive
         .iter()
-        .filter_map(|c| {
-            let pts = &c.points[..c.points.len().min(CONNECTIVITY_RATES)];
-            let err = pts
-                .iter()
-                .map(|p| if p.z_err > 0.0 { p.z_err } else { 1e-3 })
-                .collect();
-            let data = CurveData::new(
-                pts.iter().map(|p| p.gammadot).collect(),
-                pts.iter().map(|p| p.z).collect(),
-                Some(err),
-            )
-            .ok()?;
-            Some(LabelledCurve { u: c.u, data })
+        .flat_map(|c| {
+            let z0 = c.lowest().map_or(f64::NAN, |p| p.z);
+            c.points.iter().map(move |p| ConnectivityRow {
+                phi: c.phi,
+                u: c.u,
+                gammadot: p.gammadot,
+                z: p.z,
+                z_err: if p.z_err > 0.0 { p.z_err } else { 1e-3 },
+                z0,
+            })
         })
         .collect();
-    let fit = scaling::fit_connectivity_joint(&labelled, &FitOptions::default())
-        .map_err(|e| format!("the joint fit z = z_0,k - gammadot c_a / u_k failed: {e}"))?;
-    let c_a = fit.params[0];
-    let z0: Vec<f64> = fit.params[1..].to_vec();
+    let rule = ConnectivityRule::default();
+    let collapse_fit = fit_connectivity_collapse(&rows, &rule, &Default::default())
+        .map_err(|e| format!("the connectivity collapse (weak attraction u <= {}, linear part) was not fitted: {e}", rule.u_max))?;
+    if collapse_fit.curves.len() < 2 {
+        return Err(format!(
+            "needs 2 or more curves with u > 0 that the law's rule keeps (u <= {}, 2 or more rates with (z_0 - z) / z_0 <= {}): found {}",
+            rule.u_max,
+            rule.linear_fraction,
+            collapse_fit.curves.len()
+        ));
+    }
+    let c_a = collapse_fit.c_a;
+    if !(c_a > 0.0) {
+        return Err(format!(
+            "c_a = {c_a:.3e} <= 0: z does not fall with the rate on the curves the rule keeps"
+        ));
+    }
+    let fit = collapse_fit.fit.clone();
+    let set: Vec<&Curve> = collapse_fit
+        .curves
+        .iter()
+        .filter_map(|k| {
+            attractive
+                .iter()
+                .copied()
+                .find(|c| c.phi == k.phi && c.u == k.u)
+        })
+        .collect();
+    let z0: Vec<f64> = collapse_fit.curves.iter().map(|k| k.z0).collect();
     let rate_points: Vec<(RatePoint, usize)> = set
         .iter()
         .enumerate()
@@ -445,11 +459,8 @@ pub(crate) fn fig4b(curves: &Curves) -> Figure {
     if series.is_empty() {
         return Err("no rate with z < z_0 after the connectivity fit".into());
     }
-    let xs: Vec<f64> = collapse.iter().filter(|p| p.y > 0.0).map(|p| p.x).collect();
-    let (xlo, xhi) = (
-        xs.iter().copied().fold(f64::INFINITY, f64::min),
-        xs.iter().copied().fold(0.0, f64::max),
-    );
+    // The law is drawn where it was fitted.
+    let [xlo, xhi] = collapse_fit.x_range;
     let flag = fit_flag(&FitSummary::new("connectivity-joint", &fit));
     let plot = Plot {
         title: format!(
@@ -462,7 +473,11 @@ pub(crate) fn fig4b(curves: &Curves) -> Figure {
         y_log: true,
         series,
         lines: vec![Line {
-            label: Some("z_0 - z = γ̇ τ_a (joint fit of c_a)".into()),
+            label: Some(format!(
+                "z_0 - z = γ̇ τ_a, c_a fitted to u ≤ {}, (z_0 - z) / z_0 ≤ {}",
+                label_num(rule.u_max),
+                rule.linear_fraction
+            )),
             stroke: Stroke::Dashed,
             points: log_grid(xlo, xhi, FIT_GRID)
                 .into_iter()
@@ -474,19 +489,22 @@ pub(crate) fn fig4b(curves: &Curves) -> Figure {
         }],
         ..Plot::default()
     };
-    let per_curve: Vec<Value> = set
-        .iter()
-        .zip(&z0)
-        .map(|(c, z)| json!({ "phi": c.phi, "u": c.u, "z0": z, "tau_a": c_a / c.u }))
-        .collect();
     Ok((
         plot,
         json!({
-            "law": "z = z_0,k - gammadot c_a / u_k, shared c_a, lowest rates of each curve",
-            "rates_per_curve": CONNECTIVITY_RATES,
+            "law": format!(
+                "z = z_0,k - gammadot c_a / u_k, shared c_a, fitted where the law applies: u <= {} and (z_0 - z) / z_0 <= {} (rheo_models::connectivity)",
+                rule.u_max, rule.linear_fraction
+            ),
+            "rule": rule,
             "fit": FitSummary::new("connectivity-joint", &fit),
             "c_a": c_a,
-            "curves": per_curve,
+            "c_a_err": collapse_fit.c_a_err,
+            "c_a_err_scaled": collapse_fit.c_a_err_scaled,
+            "u_range": collapse_fit.u_range,
+            "gammadot_tau_a_range": collapse_fit.x_range,
+            "selection": collapse_fit.selection,
+            "curves": collapse_fit.curves,
         }),
     ))
 }
