@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 mod bench;
 mod figures;
 mod fit;
+mod picture;
 mod sweep;
 
 #[derive(Parser)]
@@ -36,6 +37,9 @@ enum Command {
         /// Continue the run in this folder from its checkpoint.
         #[arg(long, conflicts_with_all = ["file", "out"])]
         resume: Option<PathBuf>,
+        /// With --resume: extend the run (finished or not) to this total strain.
+        #[arg(long, requires = "resume", allow_negative_numbers = true)]
+        strain: Option<f64>,
         /// Print the resolved configuration and exit.
         #[arg(long)]
         print_config: bool,
@@ -53,6 +57,12 @@ enum Command {
     Figures(figures::FiguresArgs),
     /// Fit a rheology model to a flow curve (CSV, summary.json files, run folders or a campaign table).
     Fit(fit::FitArgs),
+    /// Draw a configuration (PNG, SVG): a trajectory frame, a LAMMPS data file or a run folder's state.
+    Render(picture::RenderArgs),
+    /// Make a movie (GIF, or MP4 with ffmpeg) of a trajectory.
+    Movie(picture::MovieArgs),
+    /// Write a configuration as a LAMMPS data file, GSD or extended XYZ.
+    Export(picture::ExportArgs),
 }
 
 /// Runs the command; a failure prints as `error: ...` with its causes, one
@@ -80,12 +90,19 @@ fn run_command(command: Command) -> Result<()> {
             file,
             out,
             resume,
+            strain,
             print_config,
             quiet,
         } => {
             if let Some(dir) = resume {
-                let outcome = run::resume(&dir, &mut progress_bar(quiet, "resuming"))
-                    .with_context(|| format!("resuming the run in {}", dir.display()))?;
+                let outcome = match strain {
+                    Some(s) => run::extend(&dir, s, &mut progress_bar(quiet, "extending"))
+                        .with_context(|| {
+                            format!("extending the run in {} to strain {s}", dir.display())
+                        })?,
+                    None => run::resume(&dir, &mut progress_bar(quiet, "resuming"))
+                        .with_context(|| format!("resuming the run in {}", dir.display()))?,
+                };
                 report(&outcome);
                 return Ok(());
             }
@@ -140,6 +157,9 @@ fn run_command(command: Command) -> Result<()> {
         Command::SweepPoint(args) => sweep::run_point(&args)?,
         Command::Figures(args) => figures::run(&args)?,
         Command::Fit(args) => fit::run(&args)?,
+        Command::Render(args) => picture::render(&args)?,
+        Command::Movie(args) => picture::movie(&args)?,
+        Command::Export(args) => picture::export(&args)?,
     }
     Ok(())
 }
