@@ -154,7 +154,7 @@ fn a_sweep_killed_mid_run_restarts_to_the_same_table() {
 }
 
 /// `row`: on PATH, else in `target/tools` of the workspace, where this test
-/// installs it from crates.io on first use (about a minute, once), so that
+/// installs it with `cargo install` on first use (about a minute, once), so that
 /// `cargo test --workspace` needs nothing installed by hand.
 fn row_binary() -> PathBuf {
     if let Some(path) = std::env::var_os("PATH") {

@@ -8,7 +8,10 @@ use crate::spec::Campaign;
 pub const PRESETS: &[(&str, &str)] = &[
     ("paper-quick", include_str!("../presets/paper-quick.ron")),
     ("paper-full", include_str!("../presets/paper-full.ron")),
-    ("paper-validate", include_str!("../presets/paper-validate.ron")),
+    (
+        "paper-validate",
+        include_str!("../presets/paper-validate.ron"),
+    ),
 ];
 
 /// The RON text of preset `name`.

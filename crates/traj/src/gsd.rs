@@ -723,7 +723,11 @@ impl GsdReader {
             if e.n * e.m as u64 != 1 || !(e.kind == 9 || e.kind == 10) {
                 continue;
             }
-            debug_assert_eq!(e.id as usize, id);
+            // A name listed twice (the file's name list is not checked for
+            // duplicates) finds the entry of its first listing: read it once.
+            if e.id as usize != id {
+                continue;
+            }
             let name = full
                 .strip_prefix(LOG_PREFIX)
                 .or_else(|| full.strip_prefix("log/"))

@@ -301,6 +301,15 @@ fn parse_frame(lines: &[(usize, &str)], first: usize, n: usize) -> Result<Frame>
                 }
                 for p in parts.chunks(3) {
                     let count: usize = number(p[2], cl, "a column count in Properties")?;
+                    // Every column has a value on each line (a count of 0
+                    // would point the next column's readers past the line).
+                    if count == 0 {
+                        return Err(TrajError::Parse {
+                            line: cl,
+                            expected: "a column count of at least 1 in Properties",
+                            found: value,
+                        });
+                    }
                     columns.push(Column {
                         name: p[0].to_string(),
                         at: width,
