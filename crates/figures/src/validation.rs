@@ -67,8 +67,26 @@ struct Row {
 }
 
 impl Row {
+    /// Whether the fit's reduced chi-square is above
+    /// [`rheo_models::CHI2_R_FLAG`]: the error is then scaled by
+    /// `sqrt(chi2_r)`.
+    fn flagged(&self) -> bool {
+        self.chi2_r.is_some_and(|c| c > rheo_models::CHI2_R_FLAG)
+    }
+
+    /// The error the deviation is measured in: the fit's, scaled by
+    /// `sqrt(chi2_r)` when the fit is flagged.
+    fn error(&self) -> Option<f64> {
+        let e = self.err?;
+        Some(if self.flagged() {
+            e * self.chi2_r.unwrap_or(1.0).sqrt()
+        } else {
+            e
+        })
+    }
+
     fn deviation(&self) -> Option<f64> {
-        match (self.value, self.err) {
+        match (self.value, self.error()) {
             (Some(v), Some(e)) if e > 0.0 && e.is_finite() => Some((v - self.study) / e),
             _ => None,
         }
@@ -236,11 +254,13 @@ pub fn validation(fits: &Value, lows: &[LowRate]) -> (String, Value) {
          Irani, Chaudhuri & Heussinger, PRL 112, 188303 (2014), against this campaign \
          (`rheodisk figures`). Errors are standard errors of the fits (seed averages \
          carry the larger of the between-seed scatter and the propagated errors); \
-         `dev` is (rheodisk - study) / error; a row agrees within 2 errors, is marginal \
-         within 3, and disagrees beyond.\n\n\
+         a fit whose reduced chi-square is above {flag} has its error scaled by \
+         sqrt(chi2_r) (marked *). `dev` is (rheodisk - study) / error; a row agrees \
+         within 2 errors, is marginal within 3, and disagrees beyond.\n\n\
          | number | study | rheodisk | error | chi2_r | dev | verdict | how |\n\
          |---|---|---|---|---|---|---|---|\n",
-    );
+    )
+    .replace("{flag}", &rheo_models::CHI2_R_FLAG.to_string());
     let mut json_rows = Vec::new();
     for r in &rows {
         md.push_str(&format!(
@@ -248,7 +268,7 @@ pub fn validation(fits: &Value, lows: &[LowRate]) -> (String, Value) {
             r.name,
             r.study,
             num(r.value),
-            num(r.err),
+            format!("{}{}", num(r.error()), if r.flagged() { " *" } else { "" }),
             r.chi2_r.map_or("—".into(), |c| format!("{c:.2}")),
             r.deviation().map_or("—".into(), |d| format!("{d:+.1}")),
             r.verdict(),
@@ -256,7 +276,8 @@ pub fn validation(fits: &Value, lows: &[LowRate]) -> (String, Value) {
         ));
         json_rows.push(json!({
             "key": r.key, "name": r.name, "study": r.study, "value": r.value,
-            "error": r.err, "reduced_chi2": r.chi2_r, "deviation": r.deviation(),
+            "error": r.err, "error_scaled": r.flagged().then(|| r.error()).flatten(),
+            "reduced_chi2": r.chi2_r, "deviation": r.deviation(),
             "verdict": r.verdict(), "how": r.how,
         }));
     }
@@ -320,5 +341,14 @@ mod tests {
         );
         let (_, v) = validation(&fits(0.90, 0.01), &[]);
         assert_eq!(v["rows"][0]["verdict"], "disagrees");
+        // chi2_r = 40 > 10: the error of phi_J = 0.87 +- 0.01 is scaled by
+        // sqrt(40) = 6.3, and 2.7 errors become 0.43.
+        let mut f = fits(0.87, 0.01);
+        f["fig2_yield_stress"]["repulsive_law"]["reduced_chi2"] = json!(40.0);
+        let (md, v) = validation(&f, &[]);
+        assert_eq!(v["rows"][0]["verdict"], "agrees");
+        let scaled = v["rows"][0]["error_scaled"].as_f64().unwrap();
+        assert!((scaled - 0.01 * 40f64.sqrt()).abs() < 1e-12);
+        assert!(md.contains(" *"), "{md}");
     }
 }

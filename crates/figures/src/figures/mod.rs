@@ -29,7 +29,7 @@ pub const FIT_GRID: usize = 400;
 
 /// Reduced chi-square above which a fit is flagged in the figures (drawn
 /// dashed grey, the reason in the legend).
-pub const FLAG_CHI2_R: f64 = 10.0;
+pub const FLAG_CHI2_R: f64 = rheo_models::CHI2_R_FLAG;
 
 /// Why a fit is not to be trusted, if it is not: the solver did not
 /// converge, a parameter ended on a bound, or the reduced chi-square exceeds
