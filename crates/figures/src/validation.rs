@@ -263,12 +263,14 @@ pub fn validation(fits: &Value, lows: &[LowRate]) -> (String, Value) {
     .replace("{flag}", &rheo_models::CHI2_R_FLAG.to_string());
     let mut json_rows = Vec::new();
     for r in &rows {
+        let mark = if r.flagged() { " *" } else { "" };
+        let error_text = num(r.error()) + mark;
         md.push_str(&format!(
             "| {} | {} | {} | {} | {} | {} | {} | {} |\n",
             r.name,
             r.study,
             num(r.value),
-            format!("{}{}", num(r.error()), if r.flagged() { " *" } else { "" }),
+            error_text,
             r.chi2_r.map_or("—".into(), |c| format!("{c:.2}")),
             r.deviation().map_or("—".into(), |d| format!("{d:+.1}")),
             r.verdict(),
