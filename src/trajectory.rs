@@ -296,7 +296,7 @@ pub fn read_start(start: &str, frame: Option<i64>) -> Result<StartFrom, Error> {
             path: path.to_owned(),
             source: std::io::Error::new(
                 std::io::ErrorKind::NotFound,
-                "start: no run folder or configuration file here",
+                "start: no run folder (with a checkpoint) or configuration file (GSD, XYZ, LAMMPS data) here",
             ),
         });
     }
