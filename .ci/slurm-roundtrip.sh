@@ -55,10 +55,21 @@ sed -e "s|@HOST@|$host|g" -e "s|@CPUS@|$cpus|g" -e "s|@MEMORY@|$memory|g" \
 export SLURM_CONF=$conf
 
 stop_daemons() {
+    local pids=()
     for pidfile in "$state/slurmd.pid" "$state/slurmctld.pid" "$work/munged.pid"; do
         if [ -f "$pidfile" ]; then
-            kill "$(cat "$pidfile")" 2> /dev/null || true
+            pids+=("$(cat "$pidfile")")
+            kill "${pids[-1]}" 2> /dev/null || true
         fi
+    done
+    # Wait (up to 10 s) until they have exited and stopped writing state.
+    for _ in $(seq 50); do
+        local alive=0
+        for pid in "${pids[@]}"; do
+            if kill -0 "$pid" 2> /dev/null; then alive=1; fi
+        done
+        [ "$alive" = 0 ] && break
+        sleep 0.2
     done
 }
 on_exit() {
@@ -69,7 +80,8 @@ on_exit() {
     fi
     stop_daemons
     if [ "$rc" = 0 ]; then
-        rm -rf "$work"
+        # The scratch folder only; a file a daemon still holds is no failure.
+        rm -rf "$work" 2> /dev/null || true
     fi
     exit "$rc"
 }
