@@ -240,11 +240,12 @@ fn initial_order(p: &Particles) -> Vec<usize> {
 /// The Lees-Edwards offset `strain L_y` wrapped into `[-L_x/2, L_x/2)`
 /// (zero between walls).
 fn wrapped_tilt(strain: f64, lx: f64, ly: f64, walls: bool) -> f64 {
+    use rheodisk_boundary::Boundary;
     if walls {
         return 0.0;
     }
-    let s = strain * ly;
-    s - lx * (s / lx + 0.5).floor()
+    // The engine's own offset, bit for bit.
+    LeesEdwards::at_strain(lx, ly, 0.0, strain).map_or(0.0, |b| b.offset())
 }
 
 /// Area fraction of disks of diameters `d` in an `lx` by `ly` box.
