@@ -278,7 +278,7 @@ fn format_error(path: &Path, e: TrajError) -> Error {
 
 /// Reads what `start` names: a run folder, or a GSD/XYZ trajectory's frame
 /// `frame` (negative counts from the end; default the last), or a LAMMPS
-/// data file.
+/// data file (its one frame).
 pub fn read_start(start: &str, frame: Option<i64>) -> Result<StartFrom, Error> {
     let path = Path::new(start);
     if path.is_dir() {
@@ -301,61 +301,12 @@ pub fn read_start(start: &str, frame: Option<i64>) -> Result<StartFrom, Error> {
             ),
         });
     }
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .unwrap_or("")
-        .to_ascii_lowercase();
-    let want = frame.unwrap_or(-1);
-    match ext.as_str() {
-        "gsd" => {
-            let reader = rheodisk_traj::GsdReader::open(path).map_err(|e| format_error(path, e))?;
-            let index = reader
-                .frame_index(want)
-                .map_err(|e| format_error(path, e))?;
-            let frame = reader
-                .read_frame(index)
-                .map_err(|e| format_error(path, e))?;
-            Ok(StartFrom::File {
-                index,
-                frame: Box::new(frame),
-            })
-        }
-        "xyz" | "extxyz" => {
-            let frames = rheodisk_traj::read_xyz(path).map_err(|e| format_error(path, e))?;
-            let count = frames.len() as i64;
-            let index = if want < 0 { count + want } else { want };
-            if !(0..count).contains(&index) {
-                return Err(ConfigError::out_of_range(
-                    "start_frame",
-                    want as f64,
-                    format!("a frame of the file's {count}: -{count} ... {}", count - 1),
-                )
-                .into());
-            }
-            Ok(StartFrom::File {
-                index: index as usize,
-                frame: Box::new(frames[index as usize].clone()),
-            })
-        }
-        _ => {
-            if !matches!(want, 0 | -1) {
-                return Err(ConfigError::out_of_range(
-                    "start_frame",
-                    want as f64,
-                    "0, -1 or None for a LAMMPS data file (it holds one configuration)",
-                )
-                .into());
-            }
-            let frame = rheodisk_traj::read_lammps_data(path)
-                .map_err(|e| format_error(path, e))?
-                .frame;
-            Ok(StartFrom::File {
-                index: 0,
-                frame: Box::new(frame),
-            })
-        }
-    }
+    let frames = Frames::open(path, false)?;
+    let index = frames.index_of("start_frame", frame.unwrap_or(-1))?;
+    Ok(StartFrom::File {
+        index,
+        frame: Box::new(frames.frame(index)?),
+    })
 }
 
 /// The system of `config` with the measured `n`, `phi`, `aspect`,
@@ -611,13 +562,18 @@ impl Frames {
     /// The index of frame `k` (negative: from the end), or an error naming
     /// the range.
     pub fn index(&self, k: i64) -> Result<usize, Error> {
+        self.index_of("--frame", k)
+    }
+
+    /// [`Frames::index`], the error naming `field`.
+    pub fn index_of(&self, field: &str, k: i64) -> Result<usize, Error> {
         let n = self.len() as i64;
         let i = if k < 0 { n + k } else { k };
         if (0..n).contains(&i) {
             Ok(i as usize)
         } else {
             Err(ConfigError::out_of_range(
-                "--frame",
+                field,
                 k as f64,
                 format!("a frame of the {n}: 0..{n} or -{n}..-1"),
             )
