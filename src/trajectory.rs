@@ -93,10 +93,10 @@ pub fn attraction_range(potential: &PotentialSpec) -> f64 {
 /// ([`configuration_frame`]) and the sample's stresses, pressure, `z` and
 /// energy logged.
 pub fn frame_of(s: &Snapshot<'_>, config: &RunConfig, strain_origin: f64, contacts: bool) -> Frame {
-    let mut frame = configuration_frame(s, config, strain_origin, contacts);
+    let order = initial_order(s.particles);
+    let mut frame = ordered_frame(s, config, strain_origin, contacts, &order);
     // What the integrator carries from step to step besides positions and
     // velocities: a run started from the frame continues it exactly.
-    let order = initial_order(s.particles);
     let vectors = [
         ("force", s.force),
         ("correction", &s.particles.correction[..]),
@@ -140,10 +140,21 @@ pub fn configuration_frame(
     strain_origin: f64,
     contacts: bool,
 ) -> Frame {
+    let order = initial_order(s.particles);
+    ordered_frame(s, config, strain_origin, contacts, &order)
+}
+
+/// [`configuration_frame`] with the disks' initial order given.
+fn ordered_frame(
+    s: &Snapshot<'_>,
+    config: &RunConfig,
+    strain_origin: f64,
+    contacts: bool,
+    order: &[usize],
+) -> Frame {
     let p = s.particles;
     let n = p.len();
     let (lx, ly) = s.box_lengths;
-    let order = initial_order(p);
     // Peculiar velocities in a Lees-Edwards box; lab-frame between walls.
     let stream = if s.walls.is_some() { 0.0 } else { s.shear_rate };
     let small = p.diameter.iter().copied().fold(f64::INFINITY, f64::min);
