@@ -214,15 +214,23 @@ fn best(values: impl Iterator<Item = f64>, prefer: f64) -> Option<(f64, usize)> 
         .max_by(|a, b| a.1.cmp(&b.1).then(distance(b.0).total_cmp(&distance(a.0))))
 }
 
-/// A fit as it goes into `fits.json`: named values and errors.
+/// A fit as it goes into `fits.json`: named values and errors, and the
+/// report's flags ([`rheo_models::FitReport`]): a parameter at a bound has
+/// no symmetric error (`null`), a fit whose reduced chi-square is above
+/// [`rheo_models::CHI2_R_FLAG`] carries `errors_scaled` (by
+/// `sqrt(chi2_r)`), and AIC/BIC are named by their definition with lmfit's
+/// values beside.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FitSummary {
     /// The model.
     pub model: String,
     /// Parameter values by name.
     pub params: BTreeMap<String, f64>,
-    /// Standard errors by name.
+    /// Standard errors by name (`null` at a bound or undetermined).
     pub errors: BTreeMap<String, f64>,
+    /// Errors scaled by `sqrt(chi2_r)`, when the fit is flagged for it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub errors_scaled: Option<BTreeMap<String, f64>>,
     /// Reduced chi-square.
     pub reduced_chi2: f64,
     /// Points fitted.
@@ -231,11 +239,16 @@ pub struct FitSummary {
     pub converged: bool,
     /// Parameters that ended on a bound.
     pub at_bound: Vec<String>,
+    /// Reasons not to take the fit at face value (empty: none).
+    pub flags: Vec<String>,
+    /// AIC and BIC with the definition they follow.
+    pub information: rheo_models::report::InformationCriteria,
 }
 
 impl FitSummary {
     /// From a rheo-models fit.
     pub fn new(model: &str, f: &FitResult) -> Self {
+        let report = rheo_models::FitReport::new(f, &[], &[]);
         let by_name = |v: &[f64]| {
             f.param_names
                 .iter()
@@ -243,10 +256,26 @@ impl FitSummary {
                 .zip(v.iter().copied())
                 .collect::<BTreeMap<_, _>>()
         };
+        let errors = report
+            .params
+            .iter()
+            .map(|p| (p.name.clone(), p.stderr.unwrap_or(f64::NAN)))
+            .collect();
+        let errors_scaled = report
+            .flags
+            .contains(&rheo_models::FitFlag::Chi2RAboveThreshold)
+            .then(|| {
+                report
+                    .params
+                    .iter()
+                    .map(|p| (p.name.clone(), p.stderr_scaled.unwrap_or(f64::NAN)))
+                    .collect()
+            });
         Self {
             model: model.to_owned(),
             params: by_name(&f.params),
-            errors: by_name(&f.std_errors),
+            errors,
+            errors_scaled,
             reduced_chi2: f.reduced_chi2,
             n_points: f.n_points,
             converged: f.converged,
@@ -257,6 +286,8 @@ impl FitSummary {
                 .filter(|(_, b)| **b)
                 .map(|(n, _)| n.clone())
                 .collect(),
+            flags: report.flags.iter().map(ToString::to_string).collect(),
+            information: report.information,
         }
     }
 

@@ -205,6 +205,93 @@ pub fn draw_figures_with(
         path: out.to_owned(),
         source,
     })?;
+    let built = build(rows, options);
+    let mut notes = built.notes;
+    let mut fits = built.fits;
+    let mut drawn = Vec::new();
+    let mut skipped = Vec::new();
+    for (name, fig) in built.figures {
+        match fig {
+            Ok((plot, value)) => {
+                let mut files = plot::render(&plot, &out.join(name))?;
+                files.extend(export::write(&plot, &out.join(name))?);
+                fits.insert(name.into(), value);
+                drawn.push(Drawn {
+                    name,
+                    title: plot.title.clone(),
+                    files,
+                });
+            }
+            Err(reason) => {
+                fits.insert(name.into(), json!({ "skipped": reason }));
+                skipped.push(Skipped { name, reason });
+            }
+        }
+    }
+    let fits = Value::Object(fits);
+    let (md, table) = validation::validation(&fits, &built.lows);
+    write_json(&out.join(VALIDATION_JSON), &table)?;
+    let md_path = out.join(VALIDATION_FILE);
+    std::fs::write(&md_path, md).map_err(|source| FigureError::Io {
+        path: md_path.clone(),
+        source,
+    })?;
+    notes.push(format!(
+        "the study's numbers against these: {}",
+        md_path.display()
+    ));
+    let path = write_json(&out.join(FITS_FILE), &fits)?;
+    Ok(Report {
+        drawn,
+        skipped,
+        fits: path,
+        notes,
+    })
+}
+
+/// What [`analyse`] gives: the content of `fits.json` and of
+/// `validation.json`, without drawing anything.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Analysis {
+    /// The fits, as in `fits.json`.
+    pub fits: Value,
+    /// The validation table, as in `validation.json`.
+    pub validation: Value,
+    /// The validation table as Markdown, as in `validation.md`.
+    pub validation_md: String,
+}
+
+/// The fits and the validation table of `rows`, exactly as
+/// [`draw_figures`] writes them, without drawing or writing files (for
+/// scripts and for tests of the analysis).
+pub fn analyse(rows: &[TableRow]) -> Analysis {
+    let built = build(rows, &FigureOptions::default());
+    let mut fits = built.fits;
+    for (name, fig) in built.figures {
+        let value = match fig {
+            Ok((_, value)) => value,
+            Err(reason) => json!({ "skipped": reason }),
+        };
+        fits.insert(name.into(), value);
+    }
+    let fits = Value::Object(fits);
+    let (validation_md, validation) = validation::validation(&fits, &built.lows);
+    Analysis {
+        fits,
+        validation,
+        validation_md,
+    }
+}
+
+/// The figures of `rows` before drawing.
+struct Built {
+    figures: Vec<(&'static str, Figure)>,
+    fits: serde_json::Map<String, Value>,
+    lows: Vec<LowRate>,
+    notes: Vec<String>,
+}
+
+fn build(rows: &[TableRow], options: &FigureOptions) -> Built {
     // Rows a flow curve cannot hold are left out, each with a line saying
     // why.
     let mut dropped = Vec::new();
@@ -255,50 +342,31 @@ pub fn draw_figures_with(
         "table".into(),
         json!({ "rows": rows.len(), "N": curves.n, "curves": curves.curves.len() }),
     );
-    let mut drawn = Vec::new();
-    let mut skipped = Vec::new();
-    for (name, fig) in figures {
-        match fig {
-            Ok((plot, value)) => {
-                let mut files = plot::render(&plot, &out.join(name))?;
-                files.extend(export::write(&plot, &out.join(name))?);
-                fits.insert(name.into(), value);
-                drawn.push(Drawn {
-                    name,
-                    title: plot.title.clone(),
-                    files,
-                });
-            }
-            Err(reason) => {
-                fits.insert(name.into(), json!({ "skipped": reason }));
-                skipped.push(Skipped { name, reason });
-            }
-        }
-    }
-    let fits = Value::Object(fits);
-    let (md, table) = validation::validation(&fits, &lows);
-    write_json(&out.join(VALIDATION_JSON), &table)?;
-    let md_path = out.join(VALIDATION_FILE);
-    std::fs::write(&md_path, md).map_err(|source| FigureError::Io {
-        path: md_path.clone(),
-        source,
-    })?;
-    notes.push(format!(
-        "the study's numbers against these: {}",
-        md_path.display()
-    ));
-    let path = write_json(&out.join(FITS_FILE), &fits)?;
-    Ok(Report {
-        drawn,
-        skipped,
-        fits: path,
+    fits.insert("fitting".into(), fitting_method());
+    Built {
+        figures,
+        fits,
+        lows,
         notes,
+    }
+}
+
+/// How the fits of `fits.json` were made, in words.
+fn fitting_method() -> Value {
+    let flow = rheo_models::FlowFitOptions::default();
+    json!({
+        "flow_curves": {
+            "residual": format!("{:?}", flow.residual).to_lowercase(),
+            "points": format!("{:?}", flow.seeds).to_lowercase(),
+            "weights": if flow.use_errors { "1 / err^2 of the seed averages" } else { "none" },
+            "same_as": "rheodisk fit's defaults (rheo_models::FlowFitOptions::default)",
+        },
+        "seed_averages": "mean of the seeds at one rate; error the larger of the standard error of the mean over seeds and the propagated errors sqrt(sum err^2) / k (analysis::seed_mean)",
+        "flags": format!("chi2_r above {}: errors_scaled = errors * sqrt(chi2_r); a parameter at a bound has error null", rheo_models::CHI2_R_FLAG),
+        "information": "aic = chi2 + 2k and bic = chi2 + k ln n with known errors (lmfit's n ln(chi2/n) + 2k and n ln(chi2/n) + k ln n beside, as aic_lmfit and bic_lmfit)",
     })
 }
 
-/// Why a table row cannot be a point of a flow curve, if it cannot: a rate
-/// or stress that is not finite and positive, or a `z` or error that is not
-/// finite (or negative).
 fn unusable(r: &TableRow) -> Option<String> {
     let positive = |name: &str, v: f64| {
         (!(v.is_finite() && v > 0.0))

@@ -12,7 +12,7 @@ use serde_json::{Value, json};
 
 /// The numbers the study quotes (Irani, Chaudhuri & Heussinger, PRL 112,
 /// 188303 (2014)): `(key, name, value, where)`.
-pub const STUDY: [(&str, &str, f64, &str); 6] = [
+pub const STUDY: [(&str, &str, f64, &str); 8] = [
     (
         "phi_J",
         "phi_J (yield-stress law)",
@@ -24,6 +24,12 @@ pub const STUDY: [(&str, &str, f64, &str); 6] = [
         "alpha",
         1.04,
         "sigma_y = A (phi - phi_J)^alpha, u = 0 (figure 2)",
+    ),
+    (
+        "alpha_near_jamming",
+        "alpha near jamming",
+        1.04,
+        "sigma_y = A (phi - phi_J)^alpha, u = 0 (figure 2), fitted again close to phi_J",
     ),
     (
         "zeta_0",
@@ -48,6 +54,12 @@ pub const STUDY: [(&str, &str, f64, &str); 6] = [
         "c_a (tau_a = c_a / u)",
         0.5,
         "the connectivity collapse z_0 - z against gammadot tau_a (figure 4b)",
+    ),
+    (
+        "b_tau_a",
+        "b (tau_a ~ u^-b)",
+        1.0,
+        "tau_a = c_a / u: the collapse of figure 4b by shifts along the rate",
     ),
 ];
 
@@ -168,6 +180,25 @@ fn rows(fits: &Value, lows: &[LowRate]) -> Vec<Row> {
         }
         out.push(r);
     }
+    // The same law close to jamming.
+    let mut r = row("alpha_near_jamming");
+    let near = &law["near_jamming"];
+    match skipped(near).or_else(|| skipped(law)) {
+        Some(why) => r.how = format!("not fitted: {why}"),
+        None if near.is_null() => {
+            r.how = "not fitted: fewer jammed packing fractions than the window needs".into();
+        }
+        None => {
+            (r.value, r.err, r.chi2_r) = law_param(near, "alpha");
+            r.how = format!(
+                "the same law fitted to the {} packing fractions up to phi_J + {} = {} (phi_J from the fit to all), weights 1/err^2",
+                near["n_points"].as_u64().unwrap_or(0),
+                near["window"].as_f64().unwrap_or(f64::NAN),
+                num(near["phi_max"].as_f64()),
+            );
+        }
+    }
+    out.push(r);
     // Figure 3c: the contact law.
     let contact = &fits["fig3c_z0_vs_phi"]["contact_law"];
     for (key, param) in [("zeta_0", "zeta_0"), ("phi_J_contacts", "phi_J")] {
@@ -215,33 +246,58 @@ fn rows(fits: &Value, lows: &[LowRate]) -> Vec<Row> {
     }
     out.push(r);
     // Figure 4b: the connectivity collapse.
-    let mut r = row("c_a");
     let fig4b = &fits["fig4b_connectivity_collapse"];
+    let range = |k: &str| {
+        fig4b[k].as_array().map_or("?".into(), |v| {
+            format!(
+                "{:.2e} ... {:.2e}",
+                v[0].as_f64().unwrap_or(f64::NAN),
+                v[1].as_f64().unwrap_or(f64::NAN)
+            )
+        })
+    };
+    let mut r = row("c_a");
+    let mut b = row("b_tau_a");
     match skipped(fig4b) {
-        Some(why) => r.how = format!("not fitted: {why}"),
+        Some(why) => {
+            r.how = format!("not fitted: {why}");
+            b.how = r.how.clone();
+        }
         None => {
             r.value = fig4b["c_a"].as_f64();
             r.err = fig4b["c_a_err"].as_f64();
-            r.chi2_r = fig4b["fit"]["reduced_chi2"].as_f64();
-            let range = |k: &str| {
-                fig4b[k].as_array().map_or("?".into(), |v| {
-                    format!(
-                        "{:.2e} ... {:.2e}",
-                        v[0].as_f64().unwrap_or(f64::NAN),
-                        v[1].as_f64().unwrap_or(f64::NAN)
-                    )
-                })
-            };
+            r.chi2_r = fig4b["reduced_chi2"].as_f64();
+            let curves = fig4b["crossings"].as_array().map_or(0, Vec::len);
             r.how = format!(
-                "{}; {} curves, valid for u = {} and gammadot tau_a = {}",
-                fig4b["law"].as_str().unwrap_or("joint fit"),
-                fig4b["curves"].as_array().map_or(0, Vec::len),
+                "{}; {curves} curves, u = {}, drawn over gammadot tau_a = {}",
+                fig4b["law"].as_str().unwrap_or("crossing rates"),
                 range("u_range"),
                 range("gammadot_tau_a_range")
             );
+            let linear = &fig4b["linear_law"];
+            if let Some(c) = linear["c_a"].as_f64() {
+                r.how.push_str(&format!(
+                    "; the straight line through the linear part gives c_a = {} with chi2_r = {}",
+                    num(Some(c)),
+                    num(linear["fit"]["reduced_chi2"].as_f64())
+                ));
+            }
+            let e = &fig4b["exponent"];
+            if e.is_null() {
+                b.how = format!("not fitted: {curves} crossing curves, at least 3 needed");
+            } else {
+                b.value = e["b"].as_f64();
+                b.err = e["b_err"].as_f64();
+                b.chi2_r = e["reduced_chi2"].as_f64();
+                b.how = format!(
+                    "ln tau_a = ln C - b ln u, weighted straight line through the {curves} crossing rates of figure 4b (u = {})",
+                    range("u_range")
+                );
+            }
         }
     }
     out.push(r);
+    out.push(b);
     out
 }
 
@@ -336,7 +392,14 @@ mod tests {
         assert_eq!(rows[1]["verdict"], "agrees");
         assert!((rows[1]["deviation"].as_f64().unwrap() - 1.2).abs() < 1e-9);
         assert_eq!(rows[2]["verdict"], "not measured");
-        assert!(rows[2]["how"].as_str().unwrap().contains("z_0 > 4"));
+        assert_eq!(rows[3]["verdict"], "not measured");
+        assert!(rows[3]["how"].as_str().unwrap().contains("z_0 > 4"));
+        assert!(
+            rows[6]["how"]
+                .as_str()
+                .unwrap()
+                .contains("no weak attraction")
+        );
         assert!(
             md.contains("| phi_J (yield-stress law) | 0.843 | 0.8435 |"),
             "{md}"
@@ -352,5 +415,47 @@ mod tests {
         let scaled = v["rows"][0]["error_scaled"].as_f64().unwrap();
         assert!((scaled - 0.01 * 40f64.sqrt()).abs() < 1e-12);
         assert!(md.contains(" *"), "{md}");
+    }
+
+    #[test]
+    fn the_near_jamming_alpha_and_the_crossing_rows_read_their_fits() {
+        let mut f = fits(0.8435, 0.001);
+        f["fig2_yield_stress"]["repulsive_law"]["near_jamming"] = json!({
+            "window": 0.06, "phi_max": 0.9, "params": { "A": 0.04, "phi_J": 0.843, "alpha": 0.98 },
+            "errors": { "A": 0.01, "phi_J": 0.002, "alpha": 0.08 }, "reduced_chi2": 1.0, "n_points": 5 });
+        f["fig4b_connectivity_collapse"] = json!({
+            "law": "tau_a = D / gammadot_D", "c_a": 0.36, "c_a_err": 0.02, "reduced_chi2": 4.0,
+            "exponent": { "b": 0.8, "b_err": 0.05, "reduced_chi2": 2.0 },
+            "u_range": [2e-5, 2e-4], "gammadot_tau_a_range": [1e-3, 10.0],
+            "crossings": [{}, {}, {}, {}],
+            "linear_law": { "c_a": 0.02, "fit": { "reduced_chi2": 12000.0 } } });
+        let (md, v) = validation(&f, &[]);
+        let row = |key: &str| {
+            v["rows"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|r| r["key"] == key)
+                .unwrap()
+                .clone()
+        };
+        // (0.98 - 1.04) / 0.08 = -0.75.
+        assert_eq!(row("alpha_near_jamming")["verdict"], "agrees");
+        assert!((row("alpha_near_jamming")["deviation"].as_f64().unwrap() + 0.75).abs() < 1e-9);
+        // (0.36 - 0.5) / 0.02 = -7: chi2_r = 4 is below the flag, unscaled.
+        assert_eq!(row("c_a")["verdict"], "disagrees");
+        assert!(row("c_a")["error_scaled"].is_null());
+        assert!(
+            row("c_a")["how"]
+                .as_str()
+                .unwrap()
+                .contains("chi2_r = 1.200e4")
+        );
+        // (0.8 - 1) / 0.05 = -4.
+        assert_eq!(row("b_tau_a")["verdict"], "disagrees");
+        assert!(
+            md.contains("| b (tau_a ~ u^-b) | 1 | 0.8000 | 0.0500 |"),
+            "{md}"
+        );
     }
 }

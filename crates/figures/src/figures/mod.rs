@@ -54,7 +54,7 @@ pub fn fit_flag(s: &FitSummary) -> Option<String> {
 }
 
 /// `x` to about three significant digits (`597`, `35.4`, `1.23`).
-fn significant(x: f64) -> String {
+pub(crate) fn significant(x: f64) -> String {
     let digits = (2 - x.abs().log10().floor() as i32).clamp(0, 6) as usize;
     format!("{x:.digits$}")
 }

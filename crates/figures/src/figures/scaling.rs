@@ -1,7 +1,9 @@
 //! Figures 2 (yield stress), 3c (`z_0`), 4a (the yield-stress collapse,
 //! Eq. 2) and 4b (the connectivity collapse).
 
-use super::{FIT_GRID, Figure, PHI, YIELD, fit_flag, label_num, param_markup};
+use super::{
+    FIT_GRID, FLAG_CHI2_R, Figure, PHI, YIELD, fit_flag, label_num, param_markup, significant,
+};
 use crate::DEFAULT_PHI_J;
 use crate::analysis::{self, Curve, Curves, FitSummary, LowRate};
 use crate::plot::{Line, LineKind, Plot, Series, Stroke};
@@ -152,7 +154,7 @@ pub(crate) fn fig2(lows: &[LowRate]) -> Figure {
                     .fold(0.0, f64::max);
                 let o = FitOptions {
                     bounds: Some(vec![Bound::NON_NEGATIVE, Bound::new(lower, min_j - 1e-9)]),
-                    ..opts
+                    ..opts.clone()
                 };
                 CurveData::new(jp, jy, Some(je))
                     .and_then(|d| fit_curve(&LinearJamming, &d, &o))
@@ -186,8 +188,12 @@ pub(crate) fn fig2(lows: &[LowRate]) -> Figure {
                         flag: fit_flag(&s),
                         ..Line::default()
                     });
-                    json!({ "fitted_on_u": u, "note": note, "law": s.model.clone(), "params": s.params, "errors": s.errors,
-                            "reduced_chi2": s.reduced_chi2, "n_points": s.n_points, "converged": s.converged })
+                    let mut v = json!({ "fitted_on_u": u, "note": note, "law": s.model.clone(), "params": s.params, "errors": s.errors,
+                            "reduced_chi2": s.reduced_chi2, "n_points": s.n_points, "converged": s.converged });
+                    if jammed >= NEAR_JAMMING_POINTS {
+                        v["near_jamming"] = near_jamming_law(&phi, &sy, &err, pj, &opts);
+                    }
+                    v
                 }
             }
         }
@@ -196,6 +202,45 @@ pub(crate) fn fig2(lows: &[LowRate]) -> Figure {
         plot,
         json!({ "yield_slope_threshold": analysis::YIELD_SLOPE, "low_rate": lows, "repulsive_law": law }),
     ))
+}
+
+/// The window above jamming of the near-jamming fit of the repulsive law:
+/// `0 < phi - phi_J <= NEAR_JAMMING` with `phi_J` from the fit to all
+/// packing fractions. Far from jamming the law's corrections to scaling
+/// lower the apparent exponent.
+pub const NEAR_JAMMING: f64 = 0.06;
+
+/// Fewest jammed packing fractions in the window for the near-jamming fit
+/// (three parameters).
+pub const NEAR_JAMMING_POINTS: usize = 4;
+
+/// `A (phi - phi_J)^alpha` fitted again to the packing fractions up to
+/// `phi_J + NEAR_JAMMING` (the unjammed ones included, as in the fit to
+/// all), or why not.
+fn near_jamming_law(phi: &[f64], sy: &[f64], err: &[f64], phi_j: f64, opts: &FitOptions) -> Value {
+    let keep: Vec<usize> = (0..phi.len())
+        .filter(|&i| phi[i] <= phi_j + NEAR_JAMMING)
+        .collect();
+    let jammed = keep
+        .iter()
+        .filter(|&&i| phi[i] > phi_j && sy[i] > 0.0)
+        .count();
+    if jammed < NEAR_JAMMING_POINTS {
+        return json!({ "skipped": format!(
+            "{jammed} jammed packing fractions within phi - phi_J <= {NEAR_JAMMING}, at least {NEAR_JAMMING_POINTS} needed"
+        ) });
+    }
+    let pick = |v: &[f64]| keep.iter().map(|&i| v[i]).collect::<Vec<f64>>();
+    match scaling::fit_jamming_power_law(&pick(phi), &pick(sy), Some(&pick(err)), opts) {
+        Ok(f) => {
+            let s = FitSummary::new("A (phi - phi_J)^alpha", &f);
+            let hi = pick(phi).into_iter().fold(f64::NEG_INFINITY, f64::max);
+            json!({ "window": NEAR_JAMMING, "phi_max": hi, "params": s.params, "errors": s.errors,
+                    "reduced_chi2": s.reduced_chi2, "n_points": s.n_points, "converged": s.converged,
+                    "at_bound": s.at_bound })
+        }
+        Err(e) => json!({ "skipped": format!("fit failed: {e}") }),
+    }
 }
 
 pub(crate) fn fig3c(lows: &[LowRate]) -> Figure {
@@ -367,15 +412,23 @@ pub(crate) fn fig4a(lows: &[LowRate], jamming: Option<(f64, f64, f64)>) -> Figur
     ))
 }
 
+/// Figure 4b: the connectivity collapse. `tau_a` of each weak curve from
+/// its crossing rate ([`rheo_models::connectivity::fit_connectivity_crossings`]:
+/// where `z_0 - z` first reaches `D`), `c_a = tau_a u` their weighted mean in
+/// logarithm, and every rate of those curves drawn against
+/// `gammadot c_a / u` with `z_0` the measured `z` at the lowest rate; the
+/// linear law `z_0 - z = gammadot tau_a` for comparison. The straight-line
+/// joint fit of the law's linear part is in `fits.json` as `linear_law`.
 pub(crate) fn fig4b(curves: &Curves) -> Figure {
-    use rheo_models::connectivity::{ConnectivityRow, ConnectivityRule, fit_connectivity_collapse};
+    use rheo_models::connectivity::{
+        ConnectivityRow, ConnectivityRule, CrossingRule, fit_connectivity_collapse,
+        fit_connectivity_crossings,
+    };
     let attractive: Vec<&Curve> = curves
         .curves
         .iter()
         .filter(|c| c.u > 0.0 && c.points.len() >= 2)
         .collect();
-    // Every rate of every attractive curve goes in; the law's rule picks
-    // the weak attractions and the linear part of z_0 - z.
     let rows: Vec<ConnectivityRow> = attractive
         .iter()
         .flat_map(|c| {
@@ -390,26 +443,18 @@ pub(crate) fn fig4b(curves: &Curves) -> Figure {
             })
         })
         .collect();
-    let rule = ConnectivityRule::default();
-    let collapse_fit = fit_connectivity_collapse(&rows, &rule, &Default::default())
-        .map_err(|e| format!("the connectivity collapse (weak attraction u <= {}, linear part) was not fitted: {e}", rule.u_max))?;
-    if collapse_fit.curves.len() < 2 {
-        return Err(format!(
-            "needs 2 or more curves with u > 0 that the law's rule keeps (u <= {}, 2 or more rates with (z_0 - z) / z_0 <= {}): found {}",
+    let rule = CrossingRule::default();
+    let crossing = fit_connectivity_crossings(&rows, &rule).map_err(|_| {
+        format!(
+            "needs a curve with u > 0, weak (u <= {}), with 2 or more rates, whose z_0 - z reaches D = {}: found none among {} attractive curves",
             rule.u_max,
-            rule.linear_fraction,
-            collapse_fit.curves.len()
-        ));
-    }
-    let c_a = collapse_fit.c_a;
-    if !(c_a > 0.0) {
-        return Err(format!(
-            "c_a = {c_a:.3e} <= 0: z does not fall with the rate on the curves the rule keeps"
-        ));
-    }
-    let fit = collapse_fit.fit.clone();
-    let set: Vec<&Curve> = collapse_fit
-        .curves
+            rule.drop,
+            attractive.len()
+        )
+    })?;
+    let c_a = crossing.c_a;
+    let set: Vec<&Curve> = crossing
+        .crossings
         .iter()
         .filter_map(|k| {
             attractive
@@ -418,26 +463,22 @@ pub(crate) fn fig4b(curves: &Curves) -> Figure {
                 .find(|c| c.phi == k.phi && c.u == k.u)
         })
         .collect();
-    let z0: Vec<f64> = collapse_fit.curves.iter().map(|k| k.z0).collect();
-    let rate_points: Vec<(RatePoint, usize)> = set
-        .iter()
-        .enumerate()
-        .flat_map(|(k, c)| {
-            let z0k = z0[k];
-            c.points.iter().map(move |p| {
-                (
-                    RatePoint {
-                        phi: c.phi,
-                        u: c.u,
-                        gammadot: p.gammadot,
-                        z: p.z,
-                        z0: z0k,
-                    },
-                    k,
-                )
-            })
-        })
-        .collect();
+    let mut rate_points: Vec<(RatePoint, usize)> = Vec::new();
+    for (k, c) in set.iter().enumerate() {
+        let z0 = crossing.crossings[k].z0;
+        rate_points.extend(c.points.iter().map(|p| {
+            (
+                RatePoint {
+                    phi: c.phi,
+                    u: c.u,
+                    gammadot: p.gammadot,
+                    z: p.z,
+                    z0,
+                },
+                k,
+            )
+        }));
+    }
     let rp: Vec<RatePoint> = rate_points.iter().map(|p| p.0).collect();
     let collapse = connectivity_collapse(&rp, c_a);
     let series: Vec<Series> = set
@@ -456,12 +497,42 @@ pub(crate) fn fig4b(curves: &Curves) -> Figure {
             })
         })
         .collect();
-    if series.is_empty() {
-        return Err("no rate with z < z_0 after the connectivity fit".into());
+    let (xlo, xhi) = series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.0))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |a, x| {
+            (a.0.min(x), a.1.max(x))
+        });
+    let flag = crossing
+        .reduced_chi2
+        .filter(|&c| c > FLAG_CHI2_R)
+        .map(|c| format!("χ^2_r = {} > {}", significant(c), label_num(FLAG_CHI2_R)));
+    // The law up to a drop of 1, where it meets the saturation.
+    let law_hi = xhi.min(1.0);
+    let mut lines = Vec::new();
+    if law_hi > xlo {
+        lines.push(Line {
+            label: Some(format!(
+                "z_0 - z = γ̇ τ_a, τ_a = D / γ̇_D, c_a = {}",
+                label_num(c_a)
+            )),
+            stroke: Stroke::Dashed,
+            points: log_grid(xlo, law_hi, FIT_GRID)
+                .into_iter()
+                .map(|x| (x, x))
+                .collect(),
+            kind: LineKind::Fit,
+            flag,
+            ..Line::default()
+        });
     }
-    // The law is drawn where it was fitted.
-    let [xlo, xhi] = collapse_fit.x_range;
-    let flag = fit_flag(&FitSummary::new("connectivity-joint", &fit));
+    lines.push(Line {
+        label: Some(format!("D = {}", label_num(rule.drop))),
+        stroke: Stroke::Dotted,
+        points: vec![(xlo, rule.drop), (xhi, rule.drop)],
+        kind: LineKind::Guide,
+        ..Line::default()
+    });
     let plot = Plot {
         title: format!(
             "Connectivity collapse, τ_a = c_a / u, c_a = {}",
@@ -472,39 +543,65 @@ pub(crate) fn fig4b(curves: &Curves) -> Figure {
         x_log: true,
         y_log: true,
         series,
-        lines: vec![Line {
-            label: Some(format!(
-                "z_0 - z = γ̇ τ_a, c_a fitted to u ≤ {}, (z_0 - z) / z_0 ≤ {}",
-                label_num(rule.u_max),
-                rule.linear_fraction
-            )),
-            stroke: Stroke::Dashed,
-            points: log_grid(xlo, xhi, FIT_GRID)
-                .into_iter()
-                .map(|x| (x, x))
-                .collect(),
-            kind: LineKind::Fit,
-            flag,
-            ..Line::default()
-        }],
+        lines,
         ..Plot::default()
     };
+    // The straight line through the law's linear part, for comparison.
+    let linear_rule = ConnectivityRule::default();
+    let linear = match fit_connectivity_collapse(&rows, &linear_rule, &Default::default()) {
+        Ok(f) => json!({
+            "law": format!(
+                "z = z_0,k - gammadot c_a / u_k, shared c_a, fitted where (z_0 - z) / z_0 <= {} and u <= {} (rheo_models::connectivity::fit_connectivity_collapse)",
+                linear_rule.linear_fraction, linear_rule.u_max
+            ),
+            "rule": linear_rule,
+            "fit": FitSummary::new("connectivity-joint", &f.fit),
+            "c_a": f.c_a,
+            "c_a_err": f.c_a_err,
+            "c_a_err_scaled": f.c_a_err_scaled,
+            "u_range": f.u_range,
+            "gammadot_tau_a_range": f.x_range,
+            "selection": f.selection,
+            "curves": f.curves,
+        }),
+        Err(e) => json!({ "skipped": format!("not fitted: {e}") }),
+    };
+    // How c_a and b move with the drop they are read at: a master curve
+    // that holds gives the same b at every drop.
+    let drop_sensitivity: Vec<Value> = [0.1, 0.25, 0.5]
+        .iter()
+        .map(|&drop| {
+            let r = CrossingRule { drop, ..rule };
+            match fit_connectivity_crossings(&rows, &r) {
+                Ok(f) => json!({ "drop": drop, "c_a": f.c_a, "c_a_err": f.c_a_err,
+                    "curves": f.crossings.len(), "b": f.exponent.map(|e| e[0]),
+                    "b_err": f.exponent.map(|e| e[1]) }),
+                Err(e) => json!({ "drop": drop, "skipped": e.to_string() }),
+            }
+        })
+        .collect();
+    let exponent = crossing.exponent.map(|[b, err, chi2_r]| {
+        json!({ "law": "tau_a = C u^-b", "b": b, "b_err": err, "reduced_chi2": chi2_r })
+    });
     Ok((
         plot,
         json!({
             "law": format!(
-                "z = z_0,k - gammadot c_a / u_k, shared c_a, fitted where the law applies: u <= {} and (z_0 - z) / z_0 <= {} (rheo_models::connectivity)",
-                rule.u_max, rule.linear_fraction
+                "tau_a = D / gammadot_D on each curve, gammadot_D where z_0 - z first reaches D = {} (z_0: z at the lowest rate; power law between the bracketing rates); c_a = tau_a u, weighted mean of ln(tau_a u) over the weak curves (u <= {}) (rheo_models::connectivity::fit_connectivity_crossings)",
+                rule.drop, rule.u_max
             ),
             "rule": rule,
-            "fit": FitSummary::new("connectivity-joint", &fit),
             "c_a": c_a,
-            "c_a_err": collapse_fit.c_a_err,
-            "c_a_err_scaled": collapse_fit.c_a_err_scaled,
-            "u_range": collapse_fit.u_range,
-            "gammadot_tau_a_range": collapse_fit.x_range,
-            "selection": collapse_fit.selection,
-            "curves": collapse_fit.curves,
+            "c_a_err": crossing.c_a_err,
+            "c_a_err_scaled": crossing.c_a_err_scaled,
+            "reduced_chi2": crossing.reduced_chi2,
+            "exponent": exponent,
+            "u_range": crossing.u_range,
+            "gammadot_tau_a_range": [xlo, xhi],
+            "crossings": crossing.crossings,
+            "left_out": crossing.left_out,
+            "drop_sensitivity": drop_sensitivity,
+            "linear_law": linear,
         }),
     ))
 }
