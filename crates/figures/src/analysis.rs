@@ -347,12 +347,30 @@ pub struct CurveFits {
     pub decreasing_branches: Vec<[f64; 2]>,
 }
 
-/// Rates up to which Bagnold's `eta gammadot^2` is fitted (u = 0): above
-/// about 3e-3 the disks' softness bends the flow curve below slope 2.
+/// Rates up to which Bagnold's `eta gammadot^2` is fitted, alone (u = 0) or
+/// as the fluidity model's high-rate term (u > 0): above about 3e-3 the
+/// disks' softness bends the flow curve below slope 2 (at phi = 0.82 in
+/// `paper-validate`, slope 1.5 between 1e-3 and 1e-2 for u = 2e-4), which
+/// Eq. 3 cannot follow.
 pub const BAGNOLD_MAX_RATE: f64 = 1e-3;
 
-/// Fits Herschel-Bulkley, and the fluidity model (u > 0) or Bagnold (u = 0,
-/// on the rates up to [`BAGNOLD_MAX_RATE`]) through the one flow-curve path
+impl Curve {
+    /// The curve's points at rates up to `max_rate`.
+    pub fn up_to(&self, max_rate: f64) -> Curve {
+        Curve {
+            points: self
+                .points
+                .iter()
+                .filter(|p| p.gammadot <= max_rate)
+                .cloned()
+                .collect(),
+            ..self.clone()
+        }
+    }
+}
+
+/// Fits Herschel-Bulkley, and the fluidity model (u > 0) or Bagnold (u = 0),
+/// both on the rates up to [`BAGNOLD_MAX_RATE`], through the one flow-curve path
 /// of `rheodisk fit` ([`rheo_models::fit_flow_curve`] with its default
 /// options: log residuals of seed averages, weighted by their errors).
 pub fn fit_flow_curve(c: &Curve) -> CurveFits {
@@ -391,22 +409,15 @@ pub fn fit_flow_curve(c: &Curve) -> CurveFits {
         },
     };
     let herschel_bulkley = fit(&HerschelBulkley, "herschel-bulkley", &data);
+    // Bagnold, alone or in Eq. 3, holds where the disks' softness does not
+    // matter yet.
+    let slow = c.up_to(BAGNOLD_MAX_RATE).stress_data();
     let (fluidity, bagnold) = if c.u > 0.0 {
-        (fit(&Fluidity, "fluidity", &data), Fitted::skipped("u > 0"))
+        (fit(&Fluidity, "fluidity", &slow), Fitted::skipped("u > 0"))
     } else {
-        // Bagnold holds where the disks' softness does not matter yet.
-        let slow = Curve {
-            points: c
-                .points
-                .iter()
-                .filter(|p| p.gammadot <= BAGNOLD_MAX_RATE)
-                .cloned()
-                .collect(),
-            ..c.clone()
-        };
         (
             Fitted::skipped("u = 0: no attraction, tau = c/u is infinite"),
-            fit(&Bagnold, "bagnold", &slow.stress_data()),
+            fit(&Bagnold, "bagnold", &slow),
         )
     };
     let decreasing_branches = data

@@ -262,7 +262,9 @@ pub fn draw_band_figures(run_dir: &Path, out: &Path) -> Result<Report, FigureErr
         (Some(p), Some(r)) => {
             let panels = band_panels(p, r, z);
             let title = format!("Shear band: {title}");
-            let files = plot::render_panels(&title, &panels, (620, 560), &out.join(FIGURES[0]))?;
+            let stem = out.join(FIGURES[0]);
+            let mut files = plot::render_panels(&title, &panels, (620, 560), &stem)?;
+            files.extend(crate::export::write_panels(&title, &panels, &stem)?);
             drawn.push(Drawn {
                 name: FIGURES[0],
                 title,

@@ -171,8 +171,9 @@ fn mpl_linestyle(s: Stroke) -> &'static str {
     }
 }
 
-/// The matplotlib script that redraws `plot` from `stem.csv`.
-pub fn script(plot: &Plot, stem: &str) -> String {
+/// The `STYLE` entries (`(series, kind): dict(...)`, one a line, with
+/// `indent`) and the `KEYS` entries of `plot`.
+fn styles_and_keys(plot: &Plot, indent: &str) -> (String, String) {
     let mut styles = String::new();
     for e in elements(plot) {
         let label = e
@@ -185,7 +186,7 @@ pub fn script(plot: &Plot, stem: &str) -> String {
         };
         let _ = writeln!(
             styles,
-            "    ({}, \"{}\"): dict(label={label}, color=\"{}\", {how}),",
+            "{indent}({}, \"{}\"): dict(label={label}, color=\"{}\", {how}),",
             py(&e.series),
             e.kind,
             hex(e.color)
@@ -202,13 +203,19 @@ pub fn script(plot: &Plot, stem: &str) -> String {
         {
             let _ = writeln!(
                 keys,
-                "    ({}, \"{}\", \"{}\"),",
+                "{indent}({}, \"{}\", \"{}\"),",
                 py(&mathtext(&label)),
                 mpl_linestyle(stroke),
                 hex(c)
             );
         }
     }
+    (styles, keys)
+}
+
+/// The matplotlib script that redraws `plot` from `stem.csv`.
+pub fn script(plot: &Plot, stem: &str) -> String {
+    let (styles, keys) = styles_and_keys(plot, "    ");
     let residual_label = plot
         .residuals
         .as_ref()
@@ -319,6 +326,76 @@ if __name__ == "__main__":
     main()
 "##;
 
+/// The CSV text of a figure of side-by-side `panels`: the columns of
+/// [`csv`] after a `panel` column (0 for the left panel).
+pub fn csv_panels(panels: &[Plot]) -> String {
+    let mut s = String::from("panel,series,kind,x,y,yerr\n");
+    for (k, plot) in panels.iter().enumerate() {
+        for e in elements(plot) {
+            let name = csv_field(&e.series);
+            for &(x, y, err) in &e.points {
+                let _ = writeln!(
+                    s,
+                    "{k},{name},{},{},{},{}",
+                    e.kind,
+                    number(x),
+                    number(y),
+                    number(err)
+                );
+            }
+        }
+    }
+    s
+}
+
+/// The matplotlib script that redraws a figure of side-by-side `panels`
+/// titled `title` from `stem.csv`.
+pub fn script_panels(title: &str, panels: &[Plot], stem: &str) -> String {
+    let bool_py = |b: bool| if b { "True" } else { "False" };
+    let mut list = String::new();
+    for plot in panels {
+        let (styles, keys) = styles_and_keys(plot, "            ");
+        let _ = write!(
+            list,
+            "    dict(\n        title={},\n        xlabel={},\n        ylabel={},\n        xlog={},\n        ylog={},\n        style={{\n{styles}        }},\n        keys=[\n{keys}        ],\n    ),\n",
+            py(&mathtext(&plot.title)),
+            py(&mathtext(&plot.x_label)),
+            py(&mathtext(&plot.y_label)),
+            bool_py(plot.x_log),
+            bool_py(plot.y_log),
+        );
+    }
+    PANELS_TEMPLATE
+        .replace("@STEM@", stem)
+        .replace("@TITLE@", &py(&mathtext(title)))
+        .replace("@PANELS@", &list)
+}
+
+/// Writes `stem.csv` and `stem.py` for a figure of side-by-side `panels`;
+/// returns the two files.
+pub fn write_panels(
+    title: &str,
+    panels: &[Plot],
+    stem: &Path,
+) -> Result<Vec<PathBuf>, FigureError> {
+    let name = stem
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let csv_path = stem.with_extension("csv");
+    let py_path = stem.with_extension("py");
+    for (path, text) in [
+        (&csv_path, csv_panels(panels)),
+        (&py_path, script_panels(title, panels, &name)),
+    ] {
+        std::fs::write(path, text).map_err(|source| FigureError::Io {
+            path: path.clone(),
+            source,
+        })?;
+    }
+    Ok(vec![csv_path, py_path])
+}
+
 /// Writes `stem.csv` and `stem.py` for `plot`; returns the two files.
 pub fn write(plot: &Plot, stem: &Path) -> Result<Vec<PathBuf>, FigureError> {
     let name = stem
@@ -335,3 +412,80 @@ pub fn write(plot: &Plot, stem: &Path) -> Result<Vec<PathBuf>, FigureError> {
     }
     Ok(vec![csv_path, py_path])
 }
+
+const PANELS_TEMPLATE: &str = r##"#!/usr/bin/env python3
+"""Redraws @STEM@ from @STEM@.csv (written by `rheodisk figures`).
+
+    python3 @STEM@.py [OUT.png]      (default: @STEM@_mpl.png beside this file)
+
+The CSV holds exactly the points of the rheodisk figure's panels (columns
+panel, series, kind, x, y, yerr; panel 0 is the left one; kind is data, fit,
+law or guide). Restyle by editing TITLE and PANELS below.
+"""
+import csv
+import os
+import sys
+
+import matplotlib
+
+if "MPLBACKEND" not in os.environ:
+    matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+CSV = os.path.join(HERE, "@STEM@.csv")
+TITLE = @TITLE@
+# Per panel: labels, scales, (series, kind) -> how it is drawn (label None:
+# no legend entry), and legend keys for line styles (text, linestyle, colour).
+PANELS = [
+@PANELS@]
+
+
+def read(path):
+    groups = {}
+    with open(path, newline="", encoding="utf-8") as f:
+        for row in csv.DictReader(f):
+            key = (int(row["panel"]), row["series"], row["kind"])
+            xs, ys, es = groups.setdefault(key, ([], [], []))
+            xs.append(float(row["x"]))
+            ys.append(float(row["y"]))
+            es.append(float(row["yerr"]) if row["yerr"] else 0.0)
+    return groups
+
+
+def main():
+    out = sys.argv[1] if len(sys.argv) > 1 else os.path.join(HERE, "@STEM@_mpl.png")
+    groups = read(CSV)
+    fig, axes = plt.subplots(1, len(PANELS), figsize=(4.2 * len(PANELS), 4.4), squeeze=False)
+    for k, (ax, panel) in enumerate(zip(axes[0], PANELS)):
+        for (p, series, kind), (xs, ys, es) in groups.items():
+            if p != k:
+                continue
+            style = dict(panel["style"].get((series, kind), {}))
+            label = style.pop("label", None)
+            if kind == "data":
+                ax.errorbar(
+                    xs, ys, yerr=es if any(es) else None, linestyle="none", markersize=4,
+                    alpha=0.75, capsize=2, elinewidth=0.8, label=label, **style,
+                )
+            else:
+                ax.plot(xs, ys, linewidth=1.5, label=label, **style)
+        for text, linestyle, color in panel["keys"]:
+            ax.plot([], [], color=color, linestyle=linestyle, linewidth=1.5, label=text)
+        if panel["xlog"]:
+            ax.set_xscale("log")
+        if panel["ylog"]:
+            ax.set_yscale("log")
+        ax.set_title(panel["title"], fontsize="medium")
+        ax.set_xlabel(panel["xlabel"])
+        ax.set_ylabel(panel["ylabel"])
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize="x-small", framealpha=0.85)
+    fig.suptitle(TITLE)
+    fig.tight_layout()
+    fig.savefig(out, dpi=150)
+
+
+if __name__ == "__main__":
+    main()
+"##;

@@ -3,20 +3,20 @@
 //!
 //! | file stem | figure |
 //! |---|---|
-//! | `fig1a_flow_curves_fixed_phi` | `sigma` against `gammadot`, one curve per `u` at one `phi`; fluidity-model (u > 0) or Bagnold (u = 0, fitted up to `BAGNOLD_MAX_RATE`) fits solid, Herschel-Bulkley dotted, both over the curve's rates; flagged fits ([`fit_flag`]) dashed grey; optional residual panel ([`FigureOptions`]) |
+//! | `fig1a_flow_curves_fixed_phi` | `sigma` against `gammadot`, one curve per `u` at one `phi`; fluidity-model (u > 0) or Bagnold (u = 0) fits solid, both fitted up to `BAGNOLD_MAX_RATE` where the disks' softness does not bend the curve yet, Herschel-Bulkley dotted over the curve's rates; flagged fits ([`fit_flag`]) dashed grey; optional residual panel ([`FigureOptions`]) |
 //! | `fig1b_flow_curves_fixed_u` | the same, one curve per `phi` at one `u` |
 //! | `fig2_yield_stress` | `sigma_y` against `phi` per `u`, with the repulsive law `A (phi - phi_J)^alpha` fitted to `u = 0` |
 //! | `fig3a_z_fixed_phi`, `fig3b_z_fixed_u` | `z` against `gammadot` (the sets of figure 1), with `z_iso = 4` |
 //! | `fig3c_z0_vs_phi` | `z_0` against `phi` per `u`, with `z_0 - 4 = zeta_0 (phi - phi_J)^(1/2)` fitted to `u = 0` |
 //! | `fig4a_yield_stress_collapse` | Eq. 2: `sigma_y / dphi^alpha` against `u^(1/2) dz^(3/2) / dphi^alpha` |
-//! | `fig4b_connectivity_collapse` | `z_0 - z` against `gammadot tau_a`, `tau_a = c_a / u` |
+//! | `fig4b_connectivity_collapse` | `z_0 - z` against `gammadot tau_a`, `tau_a = c_a / u`, `c_a` from the rates where the weak curves' `z_0 - z` reaches `D = 0.25` ([`rheo_models::connectivity`]) |
 //! | `fig5_shear_band` | from one run folder ([`band`]): the local shear rate over the reference rate, `z(y)` with the global `z` and `z_iso = 4`, and `v_x(y)`, against `y` |
 //! | `fig5_space_time` | from one run folder's `profiles.csv`: local shear rate over the reference rate, colour against strain and `y` (PNG; SVG too up to [`band::SVG_MAX_CELLS`] cells) |
 //! | `figS1_stress_control` | from stress-controlled run folders ([`stress`]): `gammadot_w` against the time since the stress was imposed, one curve per `sigma_0`, beside the flow curve with each `sigma_0` |
 //!
-//! Each is written as PNG and SVG (figures 1-4 also as `stem.csv`, the
-//! plotted points, and `stem.py`, a matplotlib script redrawing it: see
-//! [`export`]); labels use real sub- and superscripts ([`text`]), log axes a
+//! Each is written as PNG and SVG (every figure but the space-time picture
+//! also as `stem.csv`, the plotted points, and `stem.py`, a matplotlib
+//! script redrawing it: see [`export`]); labels use real sub- and superscripts ([`text`]), log axes a
 //! label on every decade ([`axes`]). The fitted parameters of figures 1-4 go
 //! to `fits.json`, the numbers behind figures 5 and S1 to [`band::BAND_FILE`]
 //! and [`stress::STRESS_FILE`]. A figure without the data it needs is skipped with a

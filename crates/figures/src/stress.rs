@@ -208,7 +208,8 @@ pub fn draw_stress_control(
         _ => "Stress control between rough walls".into(),
     };
     let stem = out.join(FIGURES[0]);
-    let files = plot::render_panels(&title, &panels, (760, 600), &stem)?;
+    let mut files = plot::render_panels(&title, &panels, (760, 600), &stem)?;
+    files.extend(crate::export::write_panels(&title, &panels, &stem)?);
     let per_run: Vec<Value> = set
         .iter()
         .map(|r| {

@@ -105,6 +105,56 @@ fn assert_drawn(files: &[PathBuf], exts: &[&str]) {
     }
 }
 
+/// The figure's `stem.csv` has a panel column and `rows` data rows in
+/// panel `panel`; its `stem.py` redraws it with matplotlib (skipped with a
+/// message when python3 has no matplotlib).
+fn assert_exported(files: &[PathBuf], panel: usize, rows: usize) {
+    let csv = files
+        .iter()
+        .find(|f| f.extension().is_some_and(|e| e == "csv"))
+        .unwrap_or_else(|| panic!("no .csv in {files:?}"));
+    let text = std::fs::read_to_string(csv).unwrap();
+    assert!(text.starts_with("panel,series,kind,x,y,yerr\n"), "{text}");
+    let data = text
+        .lines()
+        .skip(1)
+        .filter(|l| l.starts_with(&format!("{panel},")) && l.contains(",data,"))
+        .count();
+    assert_eq!(
+        data,
+        rows,
+        "data rows of panel {panel} in {}",
+        csv.display()
+    );
+    let script = csv.with_extension("py");
+    assert!(files.contains(&script), "{files:?}");
+    let python = std::env::var("PYTHON").unwrap_or_else(|_| "python3".into());
+    let ok = std::process::Command::new(&python)
+        .args(["-c", "import matplotlib"])
+        .status()
+        .is_ok_and(|s| s.success());
+    if !ok {
+        println!("skipped: `{python} -c \"import matplotlib\"` fails (pip install matplotlib)");
+        return;
+    }
+    let png = csv.with_extension("redrawn.png");
+    let out = std::process::Command::new(&python)
+        .arg(&script)
+        .arg(&png)
+        .env("MPLBACKEND", "Agg")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}: {}",
+        script.display(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&bytes[1..4], b"PNG");
+    assert!(bytes.len() > 10_000, "{} bytes", bytes.len());
+}
+
 #[test]
 fn band_figures_from_a_finished_run() {
     let dir = scratch("band");
@@ -125,6 +175,10 @@ fn band_figures_from_a_finished_run() {
     assert_eq!(names, band::FIGURES);
     assert_drawn(&report.drawn[0].files, &["png", "svg"]);
     assert_drawn(&report.drawn[1].files, &["png", "svg"]);
+    // The local-rate panel: one point per slab of profile.csv but the one
+    // without a rate; the z panel all of them.
+    assert_exported(&report.drawn[0].files, 0, SLABS - 1);
+    assert_exported(&report.drawn[0].files, 1, SLABS);
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join(band::BAND_FILE)).unwrap()).unwrap();
     assert_eq!(json["reference_rate"]["kind"], "imposed");
@@ -362,6 +416,8 @@ fn stress_control_figure_with_flow_curve() {
     assert_eq!(report.drawn.len(), 1);
     assert_eq!(report.drawn[0].name, stress::FIGURES[0]);
     assert_drawn(&report.drawn[0].files, &["png", "svg"]);
+    // The flow-curve panel: the 7 rates of the table.
+    assert_exported(&report.drawn[0].files, 1, 7);
     assert!(
         report
             .notes

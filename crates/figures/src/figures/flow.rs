@@ -29,8 +29,8 @@ fn rate_span(c: &Curve) -> (f64, f64) {
 }
 
 /// Flow curves, one series per curve, each with its fits: the fluidity
-/// model (u > 0) or Bagnold (u = 0, up to [`BAGNOLD_MAX_RATE`]) solid,
-/// Herschel-Bulkley dotted, both over the curve's own rates; flagged fits
+/// model (u > 0) or Bagnold (u = 0), both up to [`BAGNOLD_MAX_RATE`],
+/// solid, Herschel-Bulkley dotted over the curve's own rates; flagged fits
 /// dashed grey with the reasons in the curve's legend entry. With
 /// `residuals`, a panel of `(σ - σ_fit) / δσ` for the solid fits.
 fn flow_curve_figure(
@@ -69,7 +69,7 @@ fn flow_curve_figure(
         let mut flags = Vec::new();
         let primary: Option<(&dyn CurveModel, &FitSummary, f64, &str)> =
             match (f.fluidity.fit(), f.bagnold.fit()) {
-                (Some(fit), _) => Some((&Fluidity, fit, hi, "fluidity")),
+                (Some(fit), _) => Some((&Fluidity, fit, hi.min(BAGNOLD_MAX_RATE), "fluidity")),
                 (None, Some(fit)) => Some((&Bagnold, fit, hi.min(BAGNOLD_MAX_RATE), "Bagnold")),
                 _ => None,
             };
@@ -200,13 +200,14 @@ pub(crate) fn fig1b(curves: &Curves, residuals: bool) -> Figure {
     Ok((plot, v))
 }
 
-/// The fluidity model fitted to the u > 0 curves of one phi with `tau = c/u`.
+/// The fluidity model fitted to the u > 0 curves of one phi with `tau = c/u`,
+/// on the rates up to [`BAGNOLD_MAX_RATE`].
 fn joint_fluidity(set: &[&Curve]) -> Value {
     let labelled: Vec<LabelledCurve> = set
         .iter()
         .filter(|c| c.u > 0.0)
         .filter_map(|c| {
-            let data = c.stress_data()?;
+            let data = c.up_to(BAGNOLD_MAX_RATE).stress_data()?;
             (data.len() >= analysis::MIN_FIT_POINTS).then_some(LabelledCurve { u: c.u, data })
         })
         .collect();
