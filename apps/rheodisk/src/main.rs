@@ -7,6 +7,7 @@ use rheodisk::RunConfig;
 use rheodisk::run::{self, Progress, RunOutcome};
 use std::path::{Path, PathBuf};
 
+mod aqs;
 mod bench;
 mod figures;
 mod fit;
@@ -63,6 +64,10 @@ enum Command {
     Movie(picture::MovieArgs),
     /// Write a configuration as a LAMMPS data file, GSD or extended XYZ.
     Export(picture::ExportArgs),
+    /// Athermal quasi-static shear: stress-strain curve, plastic events, AQS yield stress.
+    Aqs(aqs::QuasistaticArgs),
+    /// Minimise a packing, then its Hessian: moduli, lowest modes, density of states.
+    Modes(aqs::QuasistaticArgs),
 }
 
 /// Runs the command; a failure prints as `error: ...` with its causes, one
@@ -160,6 +165,8 @@ fn run_command(command: Command) -> Result<()> {
         Command::Render(args) => picture::render(&args)?,
         Command::Movie(args) => picture::movie(&args)?,
         Command::Export(args) => picture::export(&args)?,
+        Command::Aqs(args) => aqs::run_aqs(&args)?,
+        Command::Modes(args) => aqs::run_modes(&args)?,
     }
     Ok(())
 }

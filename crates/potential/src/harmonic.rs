@@ -27,6 +27,9 @@ use crate::{PairEval, PairPotential, PotentialError, PotentialSpec};
 /// let e = p.eval(1.01, 1.0);
 /// assert!((e.energy + 1e-4).abs() < 1e-12);
 /// assert!((e.force + 0.02).abs() < 1e-12);
+/// // d^2V/dr^2: +2 eps / d^2 in the repulsive part, -2 eps / d^2 in the shell.
+/// assert_eq!(p.curvature(0.99, 1.0), 2.0);
+/// assert_eq!(p.curvature(1.015, 1.0), -2.0);
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HarmonicAttractive {
@@ -95,6 +98,21 @@ impl PairPotential for HarmonicAttractive {
 
     fn stiffness(&self, d_ij: f64) -> f64 {
         2.0 * self.eps / (d_ij * d_ij)
+    }
+
+    /// `2 eps / d_ij^2` inside `1 + u`, `-2 eps / d_ij^2` in the attractive
+    /// shell, zero beyond (the value above each kink where the sides differ).
+    #[inline(always)]
+    fn curvature(&self, r: f64, d_ij: f64) -> f64 {
+        let x = r / d_ij;
+        let k = 2.0 * self.eps / (d_ij * d_ij);
+        if x < 1.0 + self.u {
+            k
+        } else if x < 1.0 + 2.0 * self.u {
+            -k
+        } else {
+            0.0
+        }
     }
 }
 

@@ -16,9 +16,11 @@
 //! - energy and force continuous across every kink;
 //! - energy and force exactly zero at and beyond `range(d_ij)`;
 //! - every value finite;
-//! - [`PairPotential::eval_with_inverse`] agrees with `eval` to rounding.
+//! - [`PairPotential::eval_with_inverse`] agrees with `eval` to rounding;
+//! - the second derivative [`PairPotential::curvature`] equals `-d force / dr`
+//!   by central differences (away from the kinks), and is zero beyond the range.
 
-use crate::PairPotential;
+use crate::{CURVATURE_STEP, PairPotential};
 
 /// The first property a potential was found to violate, with the numbers.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -90,6 +92,23 @@ pub enum HarnessFailure {
         /// Energy from `eval_with_inverse`.
         energy_with_inverse: f64,
     },
+    /// `curvature` disagrees with the central difference of the force, or
+    /// is non-zero beyond the range.
+    #[error(
+        "curvature != -d force/dr at r = {r} (d_ij = {d_ij}): curvature {curvature}, -dF/dr {numeric}, tolerance {tolerance}"
+    )]
+    CurvatureNotForceDerivative {
+        /// Distance.
+        r: f64,
+        /// Contact distance.
+        d_ij: f64,
+        /// `curvature(r, d_ij)`.
+        curvature: f64,
+        /// `-(F(r+h) - F(r-h)) / 2h` (zero beyond the range).
+        numeric: f64,
+        /// Allowed difference.
+        tolerance: f64,
+    },
     /// A NaN or infinity.
     #[error("non-finite value at r = {r} (d_ij = {d_ij}): energy {energy}, force {force}")]
     NonFinite {
@@ -151,6 +170,59 @@ pub fn check_force_is_minus_gradient<P: PairPotential>(
             numeric,
             tolerance,
         });
+    }
+    Ok(true)
+}
+
+/// Checks `curvature(r) = -d force / dr` by central differences of the force
+/// with the step `CURVATURE_STEP * r`, unless `r` lies within four steps of a
+/// declared kink (then `Ok(false)`); at and beyond the range the curvature
+/// must be exactly zero. Returns `Ok(true)` when the check ran and passed.
+pub fn check_curvature_is_force_derivative<P: PairPotential>(
+    pot: &P,
+    r: f64,
+    d_ij: f64,
+) -> Result<bool, HarnessFailure> {
+    let curvature = pot.curvature(r, d_ij);
+    let fail = |numeric: f64, tolerance: f64| HarnessFailure::CurvatureNotForceDerivative {
+        r,
+        d_ij,
+        curvature,
+        numeric,
+        tolerance,
+    };
+    if !curvature.is_finite() {
+        return Err(fail(f64::NAN, 0.0));
+    }
+    if r >= pot.range(d_ij) {
+        return if curvature == 0.0 {
+            Ok(true)
+        } else {
+            Err(fail(0.0, 0.0))
+        };
+    }
+    let h = CURVATURE_STEP * r;
+    if pot.kinks(d_ij).iter().any(|&k| (r - k).abs() < 4.0 * h) {
+        return Ok(false);
+    }
+    let f = |r: f64| finite(pot, r, d_ij).map(|e| e.force);
+    let (plus, minus, plus2, minus2) = (f(r + h)?, f(r - h)?, f(r + 2.0 * h)?, f(r - 2.0 * h)?);
+    let numeric = -(plus - minus) / (2.0 * h);
+    // Truncation h^2 F''' / 6 estimated by Richardson from the step 2h (as
+    // for the gradient), allowed twice over; round-off ~ ulp(F) / h.
+    let numeric2 = -(plus2 - minus2) / (4.0 * h);
+    let truncation = (numeric2 - numeric).abs() / 3.0;
+    let force_scale = plus
+        .abs()
+        .max(minus.abs())
+        .max(plus2.abs())
+        .max(minus2.abs());
+    let tolerance = 1e-6 * curvature.abs()
+        + 2.0 * truncation
+        + 8.0 * f64::EPSILON * force_scale / h
+        + 1e-9 * pot.stiffness(d_ij);
+    if (curvature - numeric).abs() > tolerance {
+        return Err(fail(numeric, tolerance));
     }
     Ok(true)
 }
@@ -222,11 +294,13 @@ pub struct HarnessReport {
     pub gradient_points: usize,
     /// Kinks checked for continuity.
     pub kinks: usize,
+    /// Distances at which the curvature check ran.
+    pub curvature_points: usize,
 }
 
 /// Runs every check for each contact distance in `d_values`: the gradient on a
 /// dense grid from `0.5 d_ij` to `1.2 range` (denser near each kink), then
-/// continuity and the cutoff.
+/// continuity and the cutoff; the curvature on the same grid.
 pub fn check_potential<P: PairPotential>(
     pot: &P,
     d_values: &[f64],
@@ -234,6 +308,7 @@ pub fn check_potential<P: PairPotential>(
     let mut report = HarnessReport {
         gradient_points: 0,
         kinks: 0,
+        curvature_points: 0,
     };
     for &d_ij in d_values {
         let range = pot.range(d_ij);
@@ -252,6 +327,9 @@ pub fn check_potential<P: PairPotential>(
         for r in points {
             if check_force_is_minus_gradient(pot, r, d_ij)? {
                 report.gradient_points += 1;
+            }
+            if check_curvature_is_force_derivative(pot, r, d_ij)? {
+                report.curvature_points += 1;
             }
         }
         check_continuity_at_kinks(pot, d_ij)?;
@@ -382,6 +460,69 @@ mod tests {
                 "x = {x}"
             );
         }
+    }
+
+    /// The exact curvatures of the shipped potentials pass on a dense grid ...
+    #[test]
+    fn shipped_curvatures_pass() {
+        for u in [0.0, 2e-4, 2e-2] {
+            let p = crate::HarmonicAttractive::new(u).unwrap();
+            let report = check_potential(&p, &[1.0, 1.2, 1.4]).unwrap();
+            assert!(report.curvature_points > 3 * 4000, "{report:?}");
+        }
+        let report = check_potential(&Hertzian::new(1.0).unwrap(), &[1.0, 1.4]).unwrap();
+        assert!(report.curvature_points > 2 * 4000, "{report:?}");
+    }
+
+    /// ... and a curvature that forgets the sign of the attractive shell, or
+    /// is off by 1e-4 in the Hertzian contact, is caught.
+    #[derive(Debug, Clone, Copy)]
+    struct CurvatureOff<P>(P, f64, bool);
+
+    impl<P: PairPotential> PairPotential for CurvatureOff<P> {
+        fn range(&self, d_ij: f64) -> f64 {
+            self.0.range(d_ij)
+        }
+        fn eval(&self, r: f64, d_ij: f64) -> PairEval {
+            self.0.eval(r, d_ij)
+        }
+        fn kinks(&self, d_ij: f64) -> Vec<f64> {
+            self.0.kinks(d_ij)
+        }
+        fn stiffness(&self, d_ij: f64) -> f64 {
+            self.0.stiffness(d_ij)
+        }
+        fn curvature(&self, r: f64, d_ij: f64) -> f64 {
+            let c = self.0.curvature(r, d_ij);
+            if self.2 { c.abs() } else { c * self.1 }
+        }
+    }
+
+    #[test]
+    fn a_wrong_curvature_is_caught() {
+        let shell_sign = CurvatureOff(crate::HarmonicAttractive::new(2e-2).unwrap(), 1.0, true);
+        assert!(matches!(
+            check_potential(&shell_sign, &[1.0]),
+            Err(HarnessFailure::CurvatureNotForceDerivative { .. })
+        ));
+        let no_shell = CurvatureOff(crate::HarmonicAttractive::new(0.0).unwrap(), 1.0, true);
+        assert!(check_potential(&no_shell, &[1.0]).is_ok());
+        let hertz = CurvatureOff(Hertzian::new(1.0).unwrap(), 1.0 + 1e-4, false);
+        assert!(matches!(
+            check_curvature_is_force_derivative(&hertz, 0.99, 1.0),
+            Err(HarnessFailure::CurvatureNotForceDerivative { .. })
+        ));
+    }
+
+    /// A user potential without an override gets the default central
+    /// difference, which is zero beyond the range and passes.
+    #[test]
+    fn default_curvature_passes_and_matches() {
+        let p = SlightlyOff(Hertzian::new(1.0).unwrap());
+        let exact = 1.5 * (1.0 + 1e-4) * 0.1_f64.sqrt();
+        assert!((p.curvature(0.9, 1.0) - exact).abs() < 1e-8 * exact);
+        assert_eq!(p.curvature(1.0, 1.0), 0.0);
+        assert!(check_curvature_is_force_derivative(&p, 0.9, 1.0).unwrap());
     }
 
     /// Points within four steps of a declared kink are skipped, not failed.

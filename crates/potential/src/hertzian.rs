@@ -13,6 +13,8 @@ use crate::{PairEval, PairPotential, PotentialError, PotentialSpec};
 /// let p = Hertzian::new(1.0).unwrap();
 /// let e = p.eval(0.96, 1.0); // overlap 0.04: V = 0.4 * 0.04^2.5 = 1.28e-4
 /// assert!((e.energy - 1.28e-4).abs() < 1e-15);
+/// // d^2V/dr^2 = 1.5 eps / d^2 sqrt(0.04) = 0.3.
+/// assert!((p.curvature(0.96, 1.0) - 0.3).abs() < 1e-15);
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Hertzian {
@@ -49,6 +51,13 @@ impl PairPotential for Hertzian {
         // dF/dr = (3/2) eps / d_ij^2 sqrt(delta); bounded by typical overlaps
         // delta <= 0.1 in dense flow.
         1.5 * self.eps / (d_ij * d_ij) * 0.1_f64.sqrt()
+    }
+
+    /// `(3/2) eps / d_ij^2 (1 - x)^(1/2)` in contact, zero beyond.
+    #[inline(always)]
+    fn curvature(&self, r: f64, d_ij: f64) -> f64 {
+        let delta = (1.0 - r / d_ij).max(0.0);
+        1.5 * self.eps / (d_ij * d_ij) * delta.sqrt()
     }
 }
 

@@ -63,7 +63,29 @@ pub trait PairPotential: Copy + Send + Sync + std::fmt::Debug {
     /// Largest stiffness `|d force / d r|` for contact distance `d_ij`, used to
     /// check the timestep against the contact period. Units `eps / d_s^2`.
     fn stiffness(&self, d_ij: f64) -> f64;
+
+    /// Second derivative `d^2 V / dr^2 = -d force / dr` at distance `r > 0`
+    /// (units `eps / d_s^2`), what the Hessian of a packing is built from.
+    /// Zero at and beyond `range(d_ij)`. At a kink, where the force has a
+    /// corner, either one-sided value is acceptable.
+    ///
+    /// The default is a central difference of the force with the step
+    /// `h = CURVATURE_STEP * r` ([`CURVATURE_STEP`]): exact for a force linear
+    /// in `r`, within `h^2 |d^3 F / dr^3| / 6` otherwise, and the mean of the
+    /// two sides within a step of a kink. Override it with the exact
+    /// expression when there is one; [`harness::check_potential`] checks
+    /// either against the force.
+    fn curvature(&self, r: f64, d_ij: f64) -> f64 {
+        if r >= self.range(d_ij) {
+            return 0.0;
+        }
+        let h = CURVATURE_STEP * r;
+        -(self.eval(r + h, d_ij).force - self.eval(r - h, d_ij).force) / (2.0 * h)
+    }
 }
+
+/// Relative step of the default [`PairPotential::curvature`].
+pub const CURVATURE_STEP: f64 = 1e-5;
 
 /// The potentials shipped with rheodisk, as written in a run file.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
