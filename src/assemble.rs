@@ -126,6 +126,8 @@ impl RunConfig {
     pub fn wall_drive(&self, drive: Drive, walls: &Walls, particles: &Particles) -> WallDrive {
         match drive {
             Drive::Rate(r) => WallDrive::Rate(r),
+            // Walls do not oscillate (`validate` says so): at rest.
+            Drive::Oscillatory { .. } => WallDrive::Rate(0.0),
             Drive::Stress(sigma0) => {
                 let given = match self.boundary {
                     BoundarySpec::Walls { mass, .. } => mass,

@@ -46,6 +46,13 @@ pub struct RunConfig {
     /// The frame of a trajectory `start` begins from (negative: from the
     /// end; `None`: the last); the resolved file records the index.
     pub start_frame: Option<i64>,
+    /// Inertia `mu` of the Lees-Edwards box's rate under a `Stress` stage
+    /// (units `m`): the rate obeys `mu dgammadot/dt = sigma0 - sigma_xy`
+    /// (docs/protocols.md). Stable for `mu >=`
+    /// [`RunConfig::box_inertia_limit`]; required by a stress stage under
+    /// Lees-Edwards.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub box_inertia: Option<f64>,
     /// Extensions of the run (`rheodisk run --resume DIR --strain S`), in
     /// order: the strain it had before each.
     #[serde(skip_serializing_if = "Vec::is_empty")]
@@ -107,10 +114,31 @@ pub enum Drive {
     /// Imposed rate `gammadot` (Lees-Edwards, or the top wall at
     /// `v_w = gammadot l_y`).
     Rate(f64),
-    /// Imposed shear stress `sigma0` (walls only): the top wall pulled by
-    /// `F0 = sigma0 L_x`.
+    /// Imposed shear stress `sigma0`: between walls the top wall pulled by
+    /// `F0 = sigma0 L_x`; under Lees-Edwards the rate as a dynamical variable,
+    /// `mu dgammadot/dt = sigma0 - sigma_xy` with `mu` the run's
+    /// `box_inertia` (creep, recovery at `Stress(0.0)`, stress sweeps).
     Stress(f64),
+    /// Oscillatory strain `gamma(t) = gamma_start + amplitude sin(omega t)`
+    /// (Lees-Edwards only), `t` from the stage's start; its length is given
+    /// in time (`cycles 2 pi / omega` for whole cycles). The moduli per cycle
+    /// go to `oscillation.csv` and the summary.
+    Oscillatory {
+        /// Strain amplitude `gamma_0 > 0`.
+        amplitude: f64,
+        /// Angular frequency `omega > 0` (1/time).
+        omega: f64,
+    },
 }
+
+/// Fewest steps a cycle of an oscillatory stage may have.
+pub const MIN_STEPS_PER_CYCLE: f64 = 20.0;
+/// Fewest samples a cycle of an oscillatory stage may have (the harmonic
+/// fit of [`rheo_models::oscillatory`] has 12 coefficients).
+pub const MIN_SAMPLES_PER_CYCLE: f64 = 16.0;
+/// Largest coordination number the stability bound of the stress
+/// controller assumes ([`RunConfig::box_inertia_limit`]).
+pub const CONTROL_MAX_CONTACTS: f64 = 8.0;
 
 impl Default for RunConfig {
     fn default() -> Self {
@@ -131,6 +159,7 @@ impl Default for RunConfig {
             stages: Vec::new(),
             start: None,
             start_frame: None,
+            box_inertia: None,
             history: Vec::new(),
             program_version: None,
         }
@@ -724,16 +753,22 @@ impl RunConfig {
                     }
                 }
                 Drive::Stress(sigma0) => {
-                    if !walls {
-                        return Err(E::out_of_range(
-                            &field("drive.Stress"),
-                            sigma0,
-                            "a stress drive needs boundary: Walls(..); a periodic or Lees-Edwards box imposes a rate",
-                        ));
-                    }
                     if !sigma0.is_finite() {
                         return Err(E::out_of_range(&field("drive.Stress"), sigma0, "finite"));
                     }
+                    if !walls {
+                        self.validate_box_inertia(&field("drive.Stress"), sigma0)?;
+                    }
+                }
+                Drive::Oscillatory { amplitude, omega } => {
+                    if walls {
+                        return Err(E::out_of_range(
+                            &field("drive.Oscillatory.amplitude"),
+                            amplitude,
+                            "an oscillatory drive under boundary: LeesEdwards (walls take Rate or Stress)",
+                        ));
+                    }
+                    self.validate_oscillation(k, amplitude, omega, stage.time)?;
                 }
             }
             match (stage.strain, stage.time, stage.drive) {
@@ -758,6 +793,13 @@ impl RunConfig {
                         "None under a stress drive, whose strain is not known ahead: give time",
                     ));
                 }
+                (Some(g), None, Drive::Oscillatory { .. }) => {
+                    return Err(E::out_of_range(
+                        &field("strain"),
+                        g,
+                        "None under an oscillatory drive: give time (cycles 2 pi / omega)",
+                    ));
+                }
                 (Some(g), None, Drive::Rate(r)) => {
                     check_positive(&field("strain"), g)?;
                     if r == 0.0 {
@@ -776,6 +818,117 @@ impl RunConfig {
                 "stages",
                 0.0,
                 "at least one stage between walls, e.g. stages: [(drive: Rate(1e-4), strain: Some(10.0))]",
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl RunConfig {
+    /// The smallest stable inertia of the stress-controlled Lees-Edwards
+    /// rate, `mu_min = max(dt eta_max / 2, dt^2 G_max / 4)`.
+    ///
+    /// The controller `gammadot_{n+1} = gammadot_n + dt (sigma0 - sigma_n) /
+    /// mu` acts on a stress that answers the rate at once through the
+    /// damping, `sigma ~ eta gammadot`, and the strain through the contacts,
+    /// `sigma ~ G gamma`: the map is stable while `dt eta / mu < 2` and `dt
+    /// sqrt(G / mu) < 2`. The bounds take every disk with
+    /// [`CONTROL_MAX_CONTACTS`] contacts of the largest disks sheared
+    /// affinely: `eta_max = b z rho d_l^2 / 8` and `G_max = k z rho / 8`, with
+    /// `rho = N / A` and `k` the contact stiffness (`2 eps` for Eq. 1).
+    pub fn box_inertia_limit(&self) -> f64 {
+        let (lx, ly) = self.packing().box_lengths();
+        let rho = self.system.n as f64 / (lx * ly);
+        let z = CONTROL_MAX_CONTACTS;
+        let b = match self.damping {
+            DampingSpec::Overlap { b } | DampingSpec::FullRange { b } => b,
+            DampingSpec::None => 0.0,
+        };
+        let d = self.system.size_ratio.max(1.0) * self.range_factor();
+        let stiffness = match self.potential {
+            PotentialSpec::HarmonicAttractive { eps, .. } => 2.0 * eps,
+            PotentialSpec::Hertzian { eps } => 1.5 * eps * 0.1_f64.sqrt(),
+        };
+        let dt = self.integrator.dt;
+        let eta = b * z * rho * d * d / 8.0;
+        let g = stiffness * z * rho / 8.0;
+        (0.5 * dt * eta).max(0.25 * dt * dt * g)
+    }
+
+    fn validate_box_inertia(&self, field: &str, sigma0: f64) -> Result<(), ConfigError> {
+        let limit = self.box_inertia_limit();
+        match self.box_inertia {
+            None => Err(ConfigError::out_of_range(
+                field,
+                sigma0,
+                format!(
+                    "a stress drive under Lees-Edwards needs the box inertia of its rate: box_inertia: Some(mu) with mu >= {limit:.4e} (or boundary: Walls(..))"
+                ),
+            )),
+            Some(mu) if !(mu.is_finite() && mu >= limit) => Err(ConfigError::out_of_range(
+                "box_inertia",
+                mu,
+                format!(
+                    "finite and >= {limit:.4e}: the stability limit max(dt eta_max / 2, dt^2 G_max / 4) of mu dgammadot/dt = sigma0 - sigma_xy at this dt, damping and density"
+                ),
+            )),
+            Some(_) => Ok(()),
+        }
+    }
+
+    fn validate_oscillation(
+        &self,
+        k: usize,
+        amplitude: f64,
+        omega: f64,
+        time: Option<f64>,
+    ) -> Result<(), ConfigError> {
+        use ConfigError as E;
+        let field = |name: &str| format!("stages[{k}].{name}");
+        if !(amplitude.is_finite() && amplitude > 0.0) {
+            return Err(E::out_of_range(
+                &field("drive.Oscillatory.amplitude"),
+                amplitude,
+                "finite and > 0",
+            ));
+        }
+        if !(omega.is_finite() && omega > 0.0) {
+            return Err(E::out_of_range(
+                &field("drive.Oscillatory.omega"),
+                omega,
+                "finite and > 0",
+            ));
+        }
+        let dt = self.integrator.dt;
+        let period = std::f64::consts::TAU / omega;
+        if period < MIN_STEPS_PER_CYCLE * dt {
+            return Err(E::out_of_range(
+                &field("drive.Oscillatory.omega"),
+                omega,
+                format!(
+                    "0 < omega <= 2 pi / ({MIN_STEPS_PER_CYCLE} dt) = {:.4e}: a cycle of at least {MIN_STEPS_PER_CYCLE} steps",
+                    std::f64::consts::TAU / (MIN_STEPS_PER_CYCLE * dt)
+                ),
+            ));
+        }
+        let sample_time = self.steps_per_sample() as f64 * dt;
+        if period < MIN_SAMPLES_PER_CYCLE * sample_time {
+            return Err(E::out_of_range(
+                "run.sample_every",
+                self.run.sample_every,
+                format!(
+                    "at most {:.4e} so that a cycle of stages[{k}] (period {period:.4e}) holds {MIN_SAMPLES_PER_CYCLE} samples: samples come every sample_every / shear_rate in time",
+                    self.run.sample_every * period / (MIN_SAMPLES_PER_CYCLE * sample_time)
+                ),
+            ));
+        }
+        if let Some(t) = time
+            && t < period * (1.0 - 1e-9)
+        {
+            return Err(E::out_of_range(
+                &field("time"),
+                t,
+                format!("at least one cycle, 2 pi / omega = {period:.4e}"),
             ));
         }
         Ok(())

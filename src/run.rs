@@ -11,12 +11,14 @@
 //!                       as they come (long format: strain, slab, fields)
 //! DIR/trajectory.gsd    frames every `run.trajectory.every` (or
 //!                       trajectory.xyz; see `crate::trajectory`)
+//! DIR/oscillation.csv   moduli per cycle of the oscillatory stages (G', G'',
+//!                       I3/I1, work in, energy dissipated; docs/protocols.md)
 //! DIR/checkpoint.json   exact state; `resume` continues bit for bit
 //! ```
 
 use crate::config::{BoundarySpec, Drive, RunConfig};
 use crate::{Error, Simulation};
-use rheodisk_boundary::Walls;
+use rheodisk_boundary::{Boundary, LeesEdwards, ShearDrive, Walls};
 use rheodisk_integrate::{Particles, StepInfo};
 use rheodisk_observe::{Observer, Profile, ProfileFrame, Sample, Snapshot, WallSample};
 use std::path::{Path, PathBuf};
@@ -34,11 +36,16 @@ pub const CHECKPOINT_FILE: &str = "checkpoint.json";
 pub const PROFILE_FILE: &str = "profile.csv";
 /// Time-resolved profiles, one frame every `run.profile_every`.
 pub const PROFILES_FILE: &str = "profiles.csv";
+/// Moduli per cycle of the oscillatory stages.
+pub const OSCILLATION_FILE: &str = "oscillation.csv";
 
 pub use crate::checkpoint::{Checkpoint, PERFORMANCE_FIELDS, state_checksum};
 use crate::checkpoint::{verify_checkpoint, verify_checkpoint_allowing};
 use crate::summary::stage_summaries;
-pub use crate::summary::{StageSummary, Summary, WallSummary};
+pub use crate::summary::{
+    CreepSummary, CycleEstimate, OscillationSummary, StageSummary, StartupSummary, Summary,
+    WallSummary,
+};
 use crate::trajectory::{StartFrom, TrajectoryFile};
 
 /// Progress of a run, reported after every sample.
@@ -363,9 +370,12 @@ struct Resumed {
     trajectory_frames: Option<u64>,
 }
 
-/// Sets the walls' drive to `drive` (a stage's; a no-op when they have it
-/// already, or without walls).
+/// Sets the drive of the box to `drive` (a stage's; a no-op when it has it
+/// already, so that a resumed stage goes on where it stopped).
 fn apply_drive(config: &RunConfig, sim: &mut Simulation, drive: Drive) -> Result<(), Error> {
+    if let Some(le) = sim.dynamics().lees_edwards() {
+        return apply_shear_drive(config, sim, &le, drive);
+    }
     let Some(now) = sim.dynamics().snapshot().walls else {
         return Ok(());
     };
@@ -375,6 +385,53 @@ fn apply_drive(config: &RunConfig, sim: &mut Simulation, drive: Drive) -> Result
     {
         walls.set_drive(drive)?;
     }
+    Ok(())
+}
+
+/// The Lees-Edwards form of [`apply_drive`]: a constant rate, an
+/// oscillation from the current strain, or the stress-controlled rate with
+/// the run's `box_inertia`.
+fn apply_shear_drive(
+    config: &RunConfig,
+    sim: &mut Simulation,
+    now: &LeesEdwards,
+    drive: Drive,
+) -> Result<(), Error> {
+    let same = match (drive, now.drive()) {
+        (Drive::Rate(r), ShearDrive::Rate) => r.to_bits() == now.shear_rate().to_bits(),
+        (
+            Drive::Oscillatory { amplitude, omega },
+            ShearDrive::Oscillatory {
+                amplitude: a,
+                omega: w,
+                ..
+            },
+        ) => amplitude.to_bits() == a.to_bits() && omega.to_bits() == w.to_bits(),
+        (Drive::Stress(s0), ShearDrive::Stress { sigma0, inertia }) => {
+            s0.to_bits() == sigma0.to_bits()
+                && config.box_inertia.map(f64::to_bits) == Some(inertia.to_bits())
+        }
+        _ => false,
+    };
+    if same {
+        return Ok(());
+    }
+    let inertia = config.box_inertia.unwrap_or(f64::NAN);
+    // A fresh packing held at a stress from the first step starts at rest
+    // (a creep from a quiescent state); otherwise the rate goes on from the
+    // box's.
+    let from_rest = sim.dynamics().steps() == 0 && config.start.is_none();
+    sim.dynamics_mut()
+        .change_shear_drive(&mut |b: &mut LeesEdwards| match drive {
+            Drive::Rate(r) => b.set_rate(r),
+            Drive::Oscillatory { amplitude, omega } => b.oscillate(amplitude, omega),
+            Drive::Stress(sigma0) => {
+                if from_rest {
+                    b.set_rate(0.0)?;
+                }
+                b.hold_stress(sigma0, inertia)
+            }
+        })?;
     Ok(())
 }
 
@@ -615,7 +672,13 @@ fn execute(
             "small enough for two samples per block in the window (the last stage's second half in a run with stages)",
         )
     })?;
-    summary.stages = stage_summaries(&schedule, &samples, &sample_stages, staged);
+    summary.stages = stage_summaries(&config, &schedule, &samples, &sample_stages, staged);
+    if staged
+        && let Some(csv) =
+            crate::summary::oscillation_csv(&config, &schedule, &samples, &sample_stages)
+    {
+        write_atomic(&dir.join(OSCILLATION_FILE), csv.as_bytes())?;
+    }
     summary.band = profile.as_ref().and_then(|p| p.band(blocks));
     write_atomic(
         &dir.join(SUMMARY_FILE),

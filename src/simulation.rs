@@ -1,7 +1,7 @@
 //! The pipeline builder and the running simulation.
 
 use crate::{Error, Packing};
-use rheodisk_boundary::{Boundary, LeesEdwards, Periodic, Walls};
+use rheodisk_boundary::{Boundary, BoundaryError, LeesEdwards, Periodic, Walls};
 use rheodisk_integrate::fire::{self, FireInfo, FireParams};
 use rheodisk_integrate::{
     IntegrateError, Integrator, OverlapDamping, PairDamping, Particles, Scheme, State, StepInfo,
@@ -36,6 +36,14 @@ pub trait Dynamics: Send {
     fn particles(&self) -> &Particles;
     /// The rough walls, to change their drive (`None` without walls).
     fn walls_mut(&mut self) -> Option<&mut Walls>;
+    /// The Lees-Edwards box (`None` for other boxes).
+    fn lees_edwards(&self) -> Option<LeesEdwards>;
+    /// Changes the drive of a Lees-Edwards box through `f` (see
+    /// [`Integrator::change_shear_drive`]); `false` for other boxes.
+    fn change_shear_drive(
+        &mut self,
+        f: &mut dyn FnMut(&mut LeesEdwards) -> Result<(), BoundaryError>,
+    ) -> Result<bool, IntegrateError>;
 }
 
 impl<P, D, B> Dynamics for Integrator<P, D, B>
@@ -92,6 +100,17 @@ where
 
     fn walls_mut(&mut self) -> Option<&mut Walls> {
         Integrator::walls_mut(self)
+    }
+
+    fn lees_edwards(&self) -> Option<LeesEdwards> {
+        self.state().boundary.lees_edwards().copied()
+    }
+
+    fn change_shear_drive(
+        &mut self,
+        f: &mut dyn FnMut(&mut LeesEdwards) -> Result<(), BoundaryError>,
+    ) -> Result<bool, IntegrateError> {
+        Integrator::change_shear_drive(self, f)
     }
 }
 
@@ -455,9 +474,13 @@ impl<P: PairPotential + 'static, D: PairDamping + 'static, K: BoundaryChoice>
                 message: format!("state does not match this configuration: {e}"),
             })?;
             let rate = state.boundary.shear_rate();
-            if self
-                .shear_rate
-                .is_some_and(|r| r.to_bits() != rate.to_bits())
+            // A box whose rate evolves (an oscillation, stress control) keeps
+            // its drive: the run's stages set the next one.
+            let constant = state.boundary.strain_travel().is_none();
+            if constant
+                && self
+                    .shear_rate
+                    .is_some_and(|r| r.to_bits() != rate.to_bits())
             {
                 let b = &state.boundary;
                 state.boundary = make_box(b.lx(), b.ly(), b.strain())?;

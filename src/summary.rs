@@ -46,6 +46,87 @@ pub struct StageSummary {
     pub gammadot_w: Option<f64>,
     /// Mean shear stress over the stage's second half.
     pub sigma: f64,
+    /// An oscillatory stage's moduli over its whole cycles.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub oscillation: Option<OscillationSummary>,
+    /// A stress stage under Lees-Edwards: the creep.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub creep: Option<CreepSummary>,
+    /// A rate stage under Lees-Edwards: the start-up's stress overshoot.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub startup: Option<StartupSummary>,
+}
+
+/// A mean over the cycles of an oscillatory stage, with its standard error.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CycleEstimate {
+    /// Mean over the cycles.
+    pub mean: f64,
+    /// Standard error (spread over cycles / sqrt(cycles); 0 for one).
+    pub err: f64,
+}
+
+impl From<rheo_models::oscillatory::CycleMean> for CycleEstimate {
+    fn from(m: rheo_models::oscillatory::CycleMean) -> Self {
+        Self {
+            mean: m.mean,
+            err: m.error,
+        }
+    }
+}
+
+/// The moduli of an oscillatory stage: means over its whole cycles after
+/// the first (all of them when there are fewer than three); per cycle in
+/// `oscillation.csv`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct OscillationSummary {
+    /// Strain amplitude `gamma_0`.
+    pub amplitude: f64,
+    /// Angular frequency `omega`.
+    pub omega: f64,
+    /// Whole cycles analysed (the first left out when there are three or
+    /// more).
+    pub cycles: usize,
+    /// Storage modulus `G'`.
+    pub storage: CycleEstimate,
+    /// Loss modulus `G''`.
+    pub loss: CycleEstimate,
+    /// Third to first harmonic, `I3/I1`.
+    pub i3_i1: CycleEstimate,
+    /// Work done on the disks per cycle, `A oint sigma dgamma = pi gamma_0^2
+    /// G'' A`.
+    pub work: CycleEstimate,
+    /// Energy the damping dissipated per cycle, `int P_diss dt` (the
+    /// harmonic fit's mean of the dissipated power times the period).
+    pub dissipated: CycleEstimate,
+}
+
+/// A creep (a stress stage under Lees-Edwards).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CreepSummary {
+    /// Imposed stress.
+    pub sigma0: f64,
+    /// Strain gained over the stage (first to last sample).
+    pub strain: f64,
+    /// Creep compliance at the stage's end, `J = strain / sigma0` (`None`
+    /// at `sigma0 = 0`, a recovery).
+    pub compliance: Option<f64>,
+    /// Mean rate over the stage's second half (strain gained over time
+    /// taken).
+    pub rate: f64,
+    /// Mean rate over the stage's last tenth: 0 for an arrest.
+    pub final_rate: f64,
+}
+
+/// A start-up of steady shear (a rate stage under Lees-Edwards).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct StartupSummary {
+    /// Largest stress (running mean over 5 samples).
+    pub peak_stress: f64,
+    /// Strain from the stage's start at the peak.
+    pub strain_at_peak: f64,
+    /// Mean stress over the stage's second half.
+    pub steady_stress: f64,
 }
 
 /// The steady-state result of a run.
@@ -197,6 +278,7 @@ impl Summary {
 /// The stages as they ran: their samples' first and last time and strain,
 /// and their means over their second halves.
 pub(crate) fn stage_summaries(
+    config: &RunConfig,
     schedule: &[crate::protocol::Segment],
     samples: &[Sample],
     stages: &[u32],
@@ -205,6 +287,7 @@ pub(crate) fn stage_summaries(
     if !staged {
         return Vec::new();
     }
+    let lees_edwards = matches!(config.boundary, crate::config::BoundarySpec::LeesEdwards);
     schedule
         .iter()
         .filter_map(|seg| {
@@ -221,6 +304,7 @@ pub(crate) fn stage_summaries(
             let (kind, gammadot, sigma0) = match seg.drive {
                 Drive::Rate(r) => ("rate", Some(r), None),
                 Drive::Stress(s) => ("stress", None, Some(s)),
+                Drive::Oscillatory { .. } => ("oscillatory", None, None),
             };
             let walls = first.walls != WallSample::default() || last.walls != WallSample::default();
             Some(StageSummary {
@@ -234,7 +318,189 @@ pub(crate) fn stage_summaries(
                 end_strain: last.strain,
                 gammadot_w: walls.then(|| mean(|s| s.walls.gammadot_w)),
                 sigma: mean(|s| s.sigma),
+                oscillation: match seg.drive {
+                    Drive::Oscillatory { amplitude, omega } => {
+                        oscillation_summary(config, seg, &of, amplitude, omega).map(|o| o.0)
+                    }
+                    _ => None,
+                },
+                creep: match seg.drive {
+                    Drive::Stress(sigma0) if lees_edwards => Some(creep_summary(&of, sigma0)),
+                    _ => None,
+                },
+                startup: match seg.drive {
+                    Drive::Rate(_) if lees_edwards => startup_summary(&of),
+                    _ => None,
+                },
             })
         })
         .collect()
+}
+
+/// One cycle of an oscillatory stage, a row of `oscillation.csv`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CycleRow {
+    /// Stage index.
+    pub stage: usize,
+    /// Cycle number from the stage's start (0-based).
+    pub cycle: usize,
+    /// Time of the cycle's first sample from the stage's start.
+    pub time: f64,
+    /// The harmonic analysis of the cycle's stress.
+    pub moduli: rheo_models::oscillatory::CycleModuli,
+    /// Work done per cycle, `pi gamma_0^2 G'' A`.
+    pub work: f64,
+    /// Energy dissipated by the damping over the cycle.
+    pub dissipated: f64,
+}
+
+/// Header of `oscillation.csv`.
+pub const OSCILLATION_COLUMNS: &str =
+    "stage,cycle,time,amplitude,omega,storage,loss,i3_i1,mean_stress,work,dissipated,residual";
+
+impl CycleRow {
+    /// The row as CSV (without a newline), in the order of
+    /// [`OSCILLATION_COLUMNS`].
+    pub fn csv(&self, amplitude: f64, omega: f64) -> String {
+        let m = &self.moduli;
+        format!(
+            "{},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}",
+            self.stage,
+            self.cycle,
+            self.time,
+            amplitude,
+            omega,
+            m.storage,
+            m.loss,
+            m.i3_i1,
+            m.mean_stress,
+            self.work,
+            self.dissipated,
+            m.residual
+        )
+    }
+}
+
+/// The cycles of an oscillatory stage from its samples `of` (in order):
+/// each whole cycle's harmonic analysis, and the means over them after the
+/// first (all of them for fewer than three cycles).
+pub(crate) fn oscillation_summary(
+    config: &RunConfig,
+    seg: &crate::protocol::Segment,
+    of: &[&Sample],
+    amplitude: f64,
+    omega: f64,
+) -> Option<(OscillationSummary, Vec<CycleRow>)> {
+    use rheo_models::oscillatory::{cycle_mean, cycle_moduli, fit_harmonics, split_cycles};
+    let dt = config.integrator.dt;
+    let t0 = seg.start as f64 * dt;
+    let t: Vec<f64> = of.iter().map(|s| s.time - t0).collect();
+    let (lx, ly) = config.packing().box_lengths();
+    let area = lx * ly;
+    let period = std::f64::consts::TAU / omega;
+    let mut rows = Vec::new();
+    for (cycle, r) in split_cycles(&t, omega).into_iter().enumerate() {
+        let sigma: Vec<f64> = of[r.clone()].iter().map(|s| s.sigma).collect();
+        let power: Vec<f64> = of[r.clone()].iter().map(|s| s.dissipation).collect();
+        let Ok(moduli) = cycle_moduli(&t[r.clone()], &sigma, amplitude, omega) else {
+            continue;
+        };
+        let Ok(diss) = fit_harmonics(&t[r.clone()], &power, omega) else {
+            continue;
+        };
+        rows.push(CycleRow {
+            stage: seg.index,
+            cycle,
+            time: t[r.start],
+            moduli,
+            work: moduli.work * area,
+            dissipated: diss.mean * period,
+        });
+    }
+    let used = if rows.len() >= 3 {
+        &rows[1..]
+    } else {
+        &rows[..]
+    };
+    let est = |f: fn(&CycleRow) -> f64| {
+        let v: Vec<f64> = used.iter().map(f).collect();
+        cycle_mean(&v).map(CycleEstimate::from)
+    };
+    let summary = OscillationSummary {
+        amplitude,
+        omega,
+        cycles: used.len(),
+        storage: est(|r| r.moduli.storage)?,
+        loss: est(|r| r.moduli.loss)?,
+        i3_i1: est(|r| r.moduli.i3_i1)?,
+        work: est(|r| r.work)?,
+        dissipated: est(|r| r.dissipated)?,
+    };
+    Some((summary, rows))
+}
+
+/// The creep of a stress stage from its samples.
+fn creep_summary(of: &[&Sample], sigma0: f64) -> CreepSummary {
+    let rate_over = |part: &[&Sample]| match (part.first(), part.last()) {
+        (Some(a), Some(b)) if b.time > a.time => (b.strain - a.strain) / (b.time - a.time),
+        _ => 0.0,
+    };
+    let n = of.len();
+    let strain = match (of.first(), of.last()) {
+        (Some(a), Some(b)) => b.strain - a.strain,
+        _ => 0.0,
+    };
+    CreepSummary {
+        sigma0,
+        strain,
+        compliance: (sigma0 != 0.0).then(|| strain / sigma0),
+        rate: rate_over(&of[n / 2..]),
+        final_rate: rate_over(&of[n - (n / 10).max(2).min(n)..]),
+    }
+}
+
+/// The overshoot of a rate stage from its samples.
+fn startup_summary(of: &[&Sample]) -> Option<StartupSummary> {
+    let g0 = of.first()?.strain;
+    let strain: Vec<f64> = of.iter().map(|s| s.strain - g0).collect();
+    let sigma: Vec<f64> = of.iter().map(|s| s.sigma).collect();
+    let o = rheo_models::oscillatory::overshoot(&strain, &sigma, 5).ok()?;
+    Some(StartupSummary {
+        peak_stress: o.peak_stress,
+        strain_at_peak: o.strain_at_peak,
+        steady_stress: o.steady_stress,
+    })
+}
+
+/// The rows of `oscillation.csv` (header included) for the oscillatory
+/// stages of a run; `None` when it has none.
+pub(crate) fn oscillation_csv(
+    config: &RunConfig,
+    schedule: &[crate::protocol::Segment],
+    samples: &[Sample],
+    stages: &[u32],
+) -> Option<String> {
+    let mut out = String::new();
+    for seg in schedule {
+        let Drive::Oscillatory { amplitude, omega } = seg.drive else {
+            continue;
+        };
+        let of: Vec<&Sample> = samples
+            .iter()
+            .zip(stages)
+            .filter(|&(_, &st)| st as usize == seg.index)
+            .map(|(s, _)| s)
+            .collect();
+        if out.is_empty() {
+            out.push_str(OSCILLATION_COLUMNS);
+            out.push('\n');
+        }
+        if let Some((_, rows)) = oscillation_summary(config, seg, &of, amplitude, omega) {
+            for r in rows {
+                out.push_str(&r.csv(amplitude, omega));
+                out.push('\n');
+            }
+        }
+    }
+    (!out.is_empty()).then_some(out)
 }

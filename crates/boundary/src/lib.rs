@@ -83,8 +83,53 @@ pub trait Boundary: Copy + Send + Sync + std::fmt::Debug {
     }
 
     /// Advances the imposed strain by `gammadot dt` (under [`Walls`]: moves
-    /// the top wall by `v_w dt`).
+    /// the top wall by `v_w dt`; under an oscillating [`LeesEdwards`] box:
+    /// to `gamma(t + dt)`).
     fn advance(&mut self, dt: f64);
+
+    /// The streaming rate the positions drift with over the next step of
+    /// `dt`: the strain increment of [`Boundary::advance`] over `dt`, so that
+    /// the affine part of the motion follows the box exactly. The constant
+    /// [`Boundary::shear_rate`] unless the rate changes in time.
+    #[inline(always)]
+    fn drift_rate(&self, dt: f64) -> f64 {
+        let _ = dt;
+        self.shear_rate()
+    }
+
+    /// The strain path length `int |dgamma|` since the start of the drive,
+    /// for a box whose strain does not grow monotonically (an oscillation,
+    /// a controlled rate); `None` when the strain itself is monotone. The
+    /// neighbour list's rebuild criterion must use it, not the net strain:
+    /// an oscillation returns the strain to where the list was built while
+    /// the pairs have been sheared back and forth.
+    fn strain_travel(&self) -> Option<f64> {
+        None
+    }
+
+    /// True when the rate is a dynamical variable held at a target stress:
+    /// the integrator then measures the shear stress at the end of every
+    /// step and hands it to [`Boundary::feed_stress`].
+    fn controls_stress(&self) -> bool {
+        false
+    }
+
+    /// The end of a step of `dt` whose measured shear stress was `sigma`
+    /// (`-P_xy`, kinetic and all pair parts), for a box that controls the
+    /// stress; a no-op otherwise.
+    fn feed_stress(&mut self, dt: f64, sigma: f64) {
+        let _ = (dt, sigma);
+    }
+
+    /// The Lees-Edwards box, if this is one.
+    fn lees_edwards(&self) -> Option<&LeesEdwards> {
+        None
+    }
+
+    /// The Lees-Edwards box, to change its drive (`None` for other boxes).
+    fn lees_edwards_mut(&mut self) -> Option<&mut LeesEdwards> {
+        None
+    }
 
     /// The rough walls of this boundary, if it has any. The integrator
     /// freezes the disks tagged as wall disks, moves them with their wall,
@@ -178,6 +223,16 @@ pub enum BoundaryError {
         /// Box height.
         ly: f64,
     },
+    /// A Lees-Edwards drive parameter out of its range.
+    #[error("shear drive {what} = {value}: allowed is {allowed}")]
+    BadShearDrive {
+        /// The parameter (`"amplitude"`, `"omega"`, `"sigma0"`, `"inertia"`).
+        what: &'static str,
+        /// The value given.
+        value: f64,
+        /// What is allowed.
+        allowed: &'static str,
+    },
     /// A wall drive's force must be finite and its mass finite and > 0.
     #[error("wall drive {what} = {value}: force must be finite, mass finite and > 0")]
     BadWallDrive {
@@ -251,6 +306,13 @@ impl Boundary for Periodic {
 /// let dr = b.min_image(Vec2::new(5.0, 9.9) - Vec2::new(2.1, 0.2));
 /// assert!((dr - Vec2::new(-0.1, -0.3)).norm() < 1e-12);
 /// ```
+///
+/// The rate may change in time through [`LeesEdwards::set_drive`]: an
+/// oscillation `gamma(t) = gamma_0 sin(omega t)` (the strain computed from
+/// `t` directly, the streaming rate the instantaneous `gamma_0 omega
+/// cos(omega t)`), or a rate held at a target stress by the box inertia
+/// law of [`ShearDrive::Stress`]. Peculiar velocities stay continuous when
+/// the rate changes (docs/protocols.md).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct LeesEdwards {
     lx: f64,
@@ -258,6 +320,60 @@ pub struct LeesEdwards {
     shear_rate: f64,
     strain: f64,
     offset: f64,
+    /// How the rate evolves (a constant rate unless a protocol says so;
+    /// not written for a constant rate, so steady-shear states serialise as
+    /// they always did).
+    #[serde(default, skip_serializing_if = "ShearDrive::is_rate")]
+    drive: ShearDrive,
+    /// Strain path length `int |dgamma|` under a drive other than a
+    /// constant rate (see [`Boundary::strain_travel`]).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    travel: f64,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
+}
+
+/// How the rate of a [`LeesEdwards`] box evolves in time.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub enum ShearDrive {
+    /// A constant rate: `strain += gammadot dt` every step.
+    #[default]
+    Rate,
+    /// Oscillatory strain `gamma(t) = strain0 + amplitude sin(omega t)`, `t`
+    /// the time since the drive began (`steps dt`, so that the strain is a
+    /// function of the step count alone and returns to `strain0` after every
+    /// whole cycle, to rounding).
+    Oscillatory {
+        /// Strain amplitude `gamma_0 > 0`.
+        amplitude: f64,
+        /// Angular frequency `omega > 0` (1/time).
+        omega: f64,
+        /// Strain when the oscillation began.
+        strain0: f64,
+        /// Steps since the oscillation began.
+        steps: u64,
+    },
+    /// Stress control: the rate is a dynamical variable with inertia,
+    /// `inertia dgammadot/dt = sigma0 - sigma_xy` (the box as a massive
+    /// degree of freedom: `mu A dgammadot/dt = (sigma0 - sigma_xy) A`, with
+    /// `mu` a mass per area times a length squared, units `m`), integrated
+    /// once a step with the stress measured at the step's end
+    /// (semi-implicit Euler: the next step drifts with the new rate).
+    Stress {
+        /// Target shear stress `sigma0` (units `eps / d_s^2`).
+        sigma0: f64,
+        /// Inertia `mu > 0` of the rate (units `m`; the box's moment of
+        /// inertia is `mu A`).
+        inertia: f64,
+    },
+}
+
+impl ShearDrive {
+    fn is_rate(&self) -> bool {
+        matches!(self, ShearDrive::Rate)
+    }
 }
 
 impl LeesEdwards {
@@ -283,6 +399,8 @@ impl LeesEdwards {
             shear_rate,
             strain,
             offset: 0.0,
+            drive: ShearDrive::Rate,
+            travel: 0.0,
         };
         b.offset = b.wrapped_offset();
         Ok(b)
@@ -291,6 +409,76 @@ impl LeesEdwards {
     fn wrapped_offset(&self) -> f64 {
         let s = self.strain * self.ly;
         s - self.lx * (s / self.lx + 0.5).floor()
+    }
+
+    /// The drive.
+    pub fn drive(&self) -> ShearDrive {
+        self.drive
+    }
+
+    /// A constant rate `gammadot` from now on.
+    pub fn set_rate(&mut self, gammadot: f64) -> Result<(), BoundaryError> {
+        if !gammadot.is_finite() {
+            return Err(BoundaryError::NonFiniteShearRate { value: gammadot });
+        }
+        self.shear_rate = gammadot;
+        self.drive = ShearDrive::Rate;
+        Ok(())
+    }
+
+    /// Oscillation `gamma(t) = gamma_now + amplitude sin(omega t)` from now
+    /// on (`t = 0` now): the rate jumps to `amplitude omega`.
+    pub fn oscillate(&mut self, amplitude: f64, omega: f64) -> Result<(), BoundaryError> {
+        if !(amplitude.is_finite() && amplitude > 0.0) {
+            return Err(BoundaryError::BadShearDrive {
+                what: "amplitude",
+                value: amplitude,
+                allowed: "finite and > 0",
+            });
+        }
+        if !(omega.is_finite() && omega > 0.0) {
+            return Err(BoundaryError::BadShearDrive {
+                what: "omega",
+                value: omega,
+                allowed: "finite and > 0",
+            });
+        }
+        self.drive = ShearDrive::Oscillatory {
+            amplitude,
+            omega,
+            strain0: self.strain,
+            steps: 0,
+        };
+        self.shear_rate = amplitude * omega;
+        Ok(())
+    }
+
+    /// Stress control at `sigma0` with rate inertia `inertia` from now on,
+    /// starting from the current rate.
+    pub fn hold_stress(&mut self, sigma0: f64, inertia: f64) -> Result<(), BoundaryError> {
+        if !sigma0.is_finite() {
+            return Err(BoundaryError::BadShearDrive {
+                what: "sigma0",
+                value: sigma0,
+                allowed: "finite",
+            });
+        }
+        if !(inertia.is_finite() && inertia > 0.0) {
+            return Err(BoundaryError::BadShearDrive {
+                what: "inertia",
+                value: inertia,
+                allowed: "finite and > 0",
+            });
+        }
+        self.drive = ShearDrive::Stress { sigma0, inertia };
+        Ok(())
+    }
+
+    /// Strain and rate of an oscillation `steps` steps of `dt` after it began.
+    #[inline]
+    fn oscillation_at(amplitude: f64, omega: f64, strain0: f64, steps: u64, dt: f64) -> (f64, f64) {
+        let (sin, cos) = (omega * (steps as f64 * dt)).sin_cos();
+        (strain0 + amplitude * sin, amplitude * omega * cos)
     }
 }
 
@@ -315,8 +503,59 @@ impl Boundary for LeesEdwards {
         self.offset
     }
     fn advance(&mut self, dt: f64) {
-        self.strain += self.shear_rate * dt;
+        match &mut self.drive {
+            ShearDrive::Rate => self.strain += self.shear_rate * dt,
+            ShearDrive::Oscillatory {
+                amplitude,
+                omega,
+                strain0,
+                steps,
+            } => {
+                *steps += 1;
+                let (strain, rate) = Self::oscillation_at(*amplitude, *omega, *strain0, *steps, dt);
+                self.travel += (strain - self.strain).abs();
+                self.strain = strain;
+                self.shear_rate = rate;
+            }
+            ShearDrive::Stress { .. } => {
+                let d = self.shear_rate * dt;
+                self.travel += d.abs();
+                self.strain += d;
+            }
+        }
         self.offset = self.wrapped_offset();
+    }
+    #[inline(always)]
+    fn drift_rate(&self, dt: f64) -> f64 {
+        match self.drive {
+            ShearDrive::Oscillatory {
+                amplitude,
+                omega,
+                strain0,
+                steps,
+            } => {
+                let (next, _) = Self::oscillation_at(amplitude, omega, strain0, steps + 1, dt);
+                (next - self.strain) / dt
+            }
+            _ => self.shear_rate,
+        }
+    }
+    fn strain_travel(&self) -> Option<f64> {
+        (!self.drive.is_rate()).then_some(self.travel)
+    }
+    fn controls_stress(&self) -> bool {
+        matches!(self.drive, ShearDrive::Stress { .. })
+    }
+    fn feed_stress(&mut self, dt: f64, sigma: f64) {
+        if let ShearDrive::Stress { sigma0, inertia } = self.drive {
+            self.shear_rate += dt * (sigma0 - sigma) / inertia;
+        }
+    }
+    fn lees_edwards(&self) -> Option<&LeesEdwards> {
+        Some(self)
+    }
+    fn lees_edwards_mut(&mut self) -> Option<&mut LeesEdwards> {
+        Some(self)
     }
 }
 

@@ -33,6 +33,9 @@ pub enum IntegrateError {
         /// Strain.
         strain: f64,
     },
+    /// A drive the box cannot take.
+    #[error(transparent)]
+    Boundary(#[from] rheodisk_boundary::BoundaryError),
     /// The neighbour list cannot be built.
     #[error(transparent)]
     Neighbour(#[from] NeighbourError),

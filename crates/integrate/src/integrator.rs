@@ -143,6 +143,11 @@ pub struct Integrator<P, D, B> {
     moved_since_refresh: f64,
     /// The step of the last list build.
     step_at_build: u64,
+    /// The box's strain and strain travel ([`Boundary::strain_travel`]) at
+    /// the last list build and at the last refresh of its active pairs: under
+    /// a drive whose strain is not monotone the list criteria measure the
+    /// strain since then by the travel ([`Integrator::list_strains`]).
+    strain_marks: [(f64, f64); 2],
     sums: PairSums,
     info: StepInfo,
     /// The units of parallel work, and the order of every sum.
@@ -240,6 +245,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
             moved_since_build: 0.0,
             moved_since_refresh: 0.0,
             step_at_build: 0,
+            strain_marks: [(0.0, 0.0); 2],
             sums: PairSums::default(),
             info: StepInfo::default(),
             stripes: Stripes::new(n),
@@ -393,10 +399,11 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
             self.nlist.pace(
                 self.state.step - self.step_at_build,
                 self.moved_since_build,
-                self.state.boundary.strain(),
+                self.list_strains().0,
             );
         }
         self.step_at_build = self.state.step;
+        self.strain_marks[0] = self.strain_mark();
         if p.wall.is_empty() {
             self.nlist
                 .build(&p.pos, &p.diameter, &self.state.boundary, |d| pot.range(d))?;
@@ -424,6 +431,32 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         self.assign_active();
     }
 
+    /// The box's strain and strain travel now.
+    fn strain_mark(&self) -> (f64, f64) {
+        let b = &self.state.boundary;
+        (b.strain(), b.strain_travel().unwrap_or(0.0))
+    }
+
+    /// The strains the list's rebuild and refresh criteria compare with the
+    /// strain of the last build and refresh: the box strain when it grows
+    /// monotonically (a constant rate); otherwise the strain at the mark
+    /// plus the strain travel since, times `1 + skin / r_list`. A pair's
+    /// separation changes by at most `sum |dgamma_k| |dy_k|`, at most
+    /// `travel (r_list + 2 max|D|)`, through the streaming motion, and
+    /// `2 max|D| < skin` before a rebuild, so this keeps the criterion's
+    /// bound.
+    fn list_strains(&self) -> (f64, f64) {
+        let b = &self.state.boundary;
+        match b.strain_travel() {
+            None => (b.strain(), b.strain()),
+            Some(t) => {
+                let k = 1.0 + self.nlist.skin() / self.nlist.list_range();
+                let [(sb, tb), (sr, tr)] = self.strain_marks;
+                (sb + k * (t - tb), sr + k * (t - tr))
+            }
+        }
+    }
+
     /// Cuts the fresh active pairs into stripes.
     fn assign_active(&mut self) {
         let (owners, neighbours) = self.nlist.active();
@@ -433,6 +466,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         }
         self.info.refreshes += 1;
         self.moved_since_refresh = 0.0;
+        self.strain_marks[1] = self.strain_mark();
     }
 
     /// Advances one step of `dt` on the calling thread. With `observe`, the
@@ -479,11 +513,57 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         observe: bool,
         defer: bool,
     ) -> Result<(), IntegrateError> {
-        if observe {
+        if self.state.boundary.controls_stress() {
+            // The controlled rate needs the stress of every step, with the
+            // step's velocities whole.
+            self.step_with::<true>(team, false)?;
+            let sigma = self.shear_stress();
+            let dt = self.dt;
+            self.state.boundary.feed_stress(dt, sigma);
+            Ok(())
+        } else if observe {
             self.step_with::<true>(team, defer)
         } else {
             self.step_with::<false>(team, defer)
         }
+    }
+
+    /// The shear stress `sigma = -P_xy` of the last observed step: the
+    /// kinetic part in peculiar velocities plus the conservative and
+    /// dissipative pair virials, over the box area (the same sum as
+    /// `rheodisk_observe::Sample`'s `sigma`).
+    pub fn shear_stress(&self) -> f64 {
+        let p = &self.state.particles;
+        let kinetic: f64 = p
+            .vel
+            .iter()
+            .zip(&p.mass)
+            .enumerate()
+            .filter(|&(i, _)| p.is_mobile(i))
+            .map(|(_, (c, m))| m * c.x * c.y)
+            .sum();
+        let w = self.sums.virial_conservative[2] + self.sums.virial_dissipative[2];
+        -(kinetic + w) / self.state.boundary.area()
+    }
+
+    /// Changes the drive of a Lees-Edwards box (`f` gets the box; nothing
+    /// happens for other boxes) and then rebuilds the neighbour list, whose
+    /// strain bookkeeping depends on the drive, and the stored forces, whose
+    /// damping part depends on the rate. Returns whether the box is
+    /// Lees-Edwards.
+    pub fn change_shear_drive(
+        &mut self,
+        f: impl FnOnce(
+            &mut rheodisk_boundary::LeesEdwards,
+        ) -> Result<(), rheodisk_boundary::BoundaryError>,
+    ) -> Result<bool, IntegrateError> {
+        let Some(b) = self.state.boundary.lees_edwards_mut() else {
+            return Ok(false);
+        };
+        f(b)?;
+        self.rebuild()?;
+        self.evaluate::<true>();
+        Ok(true)
     }
 
     fn step_with<const OBSERVE: bool>(
@@ -496,7 +576,9 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         }
         let dt = self.dt;
         let h = 0.5 * dt;
-        let rate = self.state.boundary.shear_rate();
+        // The rate of the drift: the box's strain increment over the step
+        // (the constant rate under steady shear).
+        let rate = self.state.boundary.drift_rate(dt);
         let implicit = self.scheme == Scheme::ImplicitDamping;
         // First half-kick, drift and wrap, in peculiar velocities: the
         // lab-frame velocity is constant during the drift, so the peculiar
@@ -524,10 +606,13 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         let moved = drift.max_step2.sqrt();
         self.moved_since_build += moved;
         self.moved_since_refresh += moved;
-        let strain = self.state.boundary.strain();
+        let (strain, strain_refresh) = self.list_strains();
         if self.nlist.must_rebuild(self.moved_since_build, strain) {
             self.rebuild()?;
-        } else if self.nlist.must_refresh(self.moved_since_refresh, strain) {
+        } else if self
+            .nlist
+            .must_refresh(self.moved_since_refresh, strain_refresh)
+        {
             self.refresh();
         }
         self.state.step += 1;

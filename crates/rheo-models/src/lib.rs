@@ -26,6 +26,9 @@
 //! - [`flow`]: yield stress from the lowest rates, non-monotonic branches,
 //!   the minimum of a fitted curve.
 //! - [`ode`]: the time-dependent fluidity model under imposed rate or stress.
+//! - [`oscillatory`]: moduli per cycle of oscillatory shear, higher
+//!   harmonics, the yield strain of an amplitude sweep, the start-up
+//!   overshoot, the creep compliance, static and dynamic yield stresses.
 //!
 //! ```
 //! use rheo_models::curve::{CurveData, FitOptions, ResidualKind, fit_curve, log_grid};
@@ -50,6 +53,7 @@ pub mod lambert;
 pub mod lsq;
 pub mod models;
 pub mod ode;
+pub mod oscillatory;
 pub mod params;
 pub mod report;
 pub mod scaling;
