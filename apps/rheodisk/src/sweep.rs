@@ -179,6 +179,23 @@ fn print_plan(plan: &Plan, dir: &Path) {
     let c = &plan.campaign;
     println!("campaign {}: {}", c.name, c.description);
     println!("folder {}", dir.display());
+    println!("strain tiers (a rate takes the first with gammadot >= min_rate):");
+    for t in &c.strain {
+        let chained = t
+            .chained_transient
+            .map_or(String::new(), |x| format!(", chained transient {x}"));
+        let dt = t.dt_or(c.base.integrator.dt);
+        let from = if t.dt.is_some() { "tier" } else { "base" };
+        let rate = if t.min_rate == 0.0 {
+            "0".to_owned()
+        } else {
+            format!("{:e}", t.min_rate)
+        };
+        println!(
+            "  gammadot >= {rate}: strain {} (transient {}{chained}), dt {dt} ({from})",
+            t.strain, t.transient
+        );
+    }
     for chain in &plan.chains {
         let rates: Vec<String> = chain
             .points

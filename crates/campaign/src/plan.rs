@@ -241,6 +241,7 @@ fn point_config(
     let (strain, transient) = tier.budget(chained);
     c.run.strain = strain;
     c.run.transient = transient;
+    c.integrator.dt = tier.dt_or(c.integrator.dt);
     // A point samples at most once a step: at the fastest rates the base's
     // sample_every can be shorter than a step, gammadot dt (the point's
     // config.ron records the value it ran with).

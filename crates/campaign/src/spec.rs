@@ -10,7 +10,7 @@
 //!     ],
 //!     strain: [
 //!         (min_rate: 1e-3, strain: 6.0, transient: 2.0, chained_transient: 1.0),
-//!         (min_rate: 0.0,  strain: 3.0, transient: 1.0, chained_transient: 0.5),
+//!         (min_rate: 0.0,  strain: 3.0, transient: 1.0, chained_transient: 0.5, dt: 0.3),
 //!     ],
 //!     chain_rates: true,
 //!     jobs: 2,
@@ -41,7 +41,8 @@ pub struct Campaign {
     /// The run file every point starts from. The grid sets `system.phi`,
     /// `system.n`, the `u` of `potential`, `shear_rate` and `seed`; the strain
     /// budget sets `run.strain` and `run.transient`. Leave those at their
-    /// defaults here.
+    /// defaults here. A tier with a `dt` sets `integrator.dt` of its points;
+    /// the others run with the base's.
     #[serde(default)]
     pub base: RunConfig,
     /// The grids of state points (at least one).
@@ -70,6 +71,7 @@ fn default_tiers() -> Vec<StrainTier> {
         strain: 20.0,
         transient: 4.0,
         chained_transient: None,
+        dt: None,
     }]
 }
 fn yes() -> bool {
@@ -106,7 +108,8 @@ pub struct Grid {
 /// A point started from a fresh packing runs `strain` and averages over
 /// `[transient, strain]`. A point started from the previous rate's final
 /// state runs `chained_transient + (strain - transient)`: the same averaging
-/// window after a shorter transient.
+/// window after a shorter transient. The tier's points run with timestep
+/// `dt`, if given, else with the base run file's `integrator.dt`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StrainTier {
@@ -120,6 +123,11 @@ pub struct StrainTier {
     /// rate's state (default: `transient`).
     #[serde(default)]
     pub chained_transient: Option<f64>,
+    /// Timestep of the tier's points (default: the base run file's
+    /// `integrator.dt`). docs/timestep.md has which timesteps hold at slow
+    /// rates.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dt: Option<f64>,
 }
 
 impl StrainTier {
@@ -130,6 +138,12 @@ impl StrainTier {
             (true, Some(t)) => (t + window, t),
             _ => (self.strain, self.transient),
         }
+    }
+
+    /// Timestep of the tier's points, the base run file's `base_dt` unless
+    /// the tier sets one.
+    pub fn dt_or(&self, base_dt: f64) -> f64 {
+        self.dt.unwrap_or(base_dt)
     }
 }
 
@@ -288,6 +302,9 @@ impl Campaign {
                     format!("0 <= chained_transient <= transient = {}", t.transient),
                 ));
             }
+            if let Some(dt) = t.dt {
+                self.validate_tier_dt(&field("dt"), dt)?;
+            }
         }
         for (g, grid) in self.grids.iter().enumerate() {
             for (i, &rate) in grid.gammadot.iter().enumerate() {
@@ -302,6 +319,38 @@ impl Campaign {
                     ));
                 }
             }
+        }
+        Ok(())
+    }
+}
+
+impl Campaign {
+    /// A tier's timestep: positive and finite, within the stability limit of
+    /// the base's potential and mass (`RunConfig::dt_limit`; the grid's `u`
+    /// does not change it) and, for `VelocityVerlet`, within its damping
+    /// limit.
+    fn validate_tier_dt(&self, field: &str, dt: f64) -> Result<(), CampaignError> {
+        let limit = self.base.dt_limit();
+        if !(dt.is_finite() && dt > 0.0 && dt <= limit) {
+            return Err(CampaignError::invalid(
+                field,
+                dt,
+                format!(
+                    "0 < dt <= {limit:.4} (the stability limit 2/omega_max of the base potential's stiffest contact), or no dt to use base.integrator.dt = {}",
+                    self.base.integrator.dt
+                ),
+            ));
+        }
+        if let Some(limit) = self.base.dt_limit_damping()
+            && dt > limit
+        {
+            return Err(CampaignError::invalid(
+                field,
+                dt,
+                format!(
+                    "0 < dt <= {limit:.4} with base.integrator.scheme VelocityVerlet: m / (4 b), the stability limit of damping from half-step velocities"
+                ),
+            ));
         }
         Ok(())
     }
