@@ -1,0 +1,390 @@
+"""rheodisk from Python: shear attractive soft disks, measure and fit their rheology.
+
+The same engine as the ``rheodisk`` program (the Rust crates, no second
+engine, no subprocess)::
+
+    import rheodisk
+    sim = rheodisk.Simulation(n=1000, phi=0.82, potential=rheodisk.HarmonicAttractive(u=2e-4),
+                              shear_rate=1e-3, seed=1)
+    sim.relax()
+    sim.run(strain=10.0)
+    df = sim.timeseries()        # pandas DataFrame (a dict of numpy arrays without pandas)
+    sim.positions                # numpy (N, 2) array, a copy
+
+A run file is a dict here: the fields of the RON run file (``rheodisk run
+--print-config``), enums as ``{"Variant": {...}}`` (``"LeesEdwards"`` for a
+unit variant). ``from_ron`` / ``to_ron`` convert, ``read_config`` reads a
+file. Bad values raise :class:`ConfigError` with the message of the command
+line: the field, the value and what is allowed.
+
+Pair potentials are Rust types (the pair loop stays compiled); a potential
+written in Python is not supported. docs/python.md shows how to add a Rust
+potential and expose it here.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+from typing import Any, Dict, Optional, Union
+
+import numpy as np
+
+from . import _rheodisk
+from ._rheodisk import ConfigError, RunError
+
+__version__ = _rheodisk.VERSION
+
+__all__ = [
+    "ConfigError",
+    "RunError",
+    "HarmonicAttractive",
+    "Hertzian",
+    "Simulation",
+    "default_config",
+    "from_ron",
+    "to_ron",
+    "read_config",
+    "make_config",
+    "run_file",
+    "resume",
+    "fit",
+]
+
+Config = Dict[str, Any]
+
+
+def HarmonicAttractive(u: float, eps: float = 1.0) -> Config:
+    """Eq. 1 of the study: harmonic repulsion with an attractive shell of width ``2 u d_ij``."""
+    return {"HarmonicAttractive": {"u": float(u), "eps": float(eps)}}
+
+
+def Hertzian(eps: float = 1.0) -> Config:
+    """Hertzian repulsion ``eps (1 - r/d)^(5/2)``, no attraction."""
+    return {"Hertzian": {"eps": float(eps)}}
+
+
+def default_config() -> Config:
+    """The built-in default run file (phi 0.82, u 2e-4, N 1000, gammadot 1e-3)."""
+    return json.loads(_rheodisk.default_config_json())
+
+
+def from_ron(text: str) -> Config:
+    """A RON run file (the text) as a dict; validated."""
+    return json.loads(_rheodisk.ron_to_json(text))
+
+
+def to_ron(config: Config) -> str:
+    """A run-file dict as RON text, as ``rheodisk run`` writes ``config.ron``
+    (with this version in ``program_version``); validated."""
+    return _rheodisk.json_to_ron(json.dumps(config))
+
+
+def read_config(path: Union[str, os.PathLike]) -> Config:
+    """Reads a RON run file."""
+    with open(path, encoding="utf-8") as f:
+        return from_ron(f.read())
+
+
+# Keyword arguments of Simulation and make_config: where they go in the run file.
+_KEYWORDS = {
+    "n": ("system", "n"),
+    "phi": ("system", "phi"),
+    "aspect": ("system", "aspect"),
+    "potential": ("potential",),
+    "damping": ("damping",),
+    "shear_rate": ("shear_rate",),
+    "dt": ("integrator", "dt"),
+    "scheme": ("integrator", "scheme"),
+    "threads": ("integrator", "threads"),
+    "relax": ("relax",),
+    "seed": ("seed",),
+    "sample_every": ("run", "sample_every"),
+}
+
+
+def _merge(base: Config, update: Config) -> Config:
+    for key, value in update.items():
+        if isinstance(value, dict) and isinstance(base.get(key), dict) and key not in (
+            "potential",
+            "damping",
+        ):
+            _merge(base[key], value)
+        else:
+            base[key] = value
+    return base
+
+
+def make_config(config: Union[None, str, os.PathLike, Config] = None, **keywords: Any) -> Config:
+    """A complete, validated run file: the default, updated by ``config``
+    (a dict, RON text or the path of a RON file) and then by the keywords
+    (``n``, ``phi``, ``aspect``, ``potential``, ``damping``, ``shear_rate``,
+    ``dt``, ``scheme``, ``threads``, ``relax``, ``seed``, ``sample_every``)."""
+    cfg = default_config()
+    if isinstance(config, os.PathLike) or (
+        isinstance(config, str) and "\n" not in config and os.path.isfile(config)
+    ):
+        cfg = read_config(config)
+    elif isinstance(config, str):
+        cfg = from_ron(config)
+    elif isinstance(config, dict):
+        _merge(cfg, json.loads(json.dumps(config)))
+    elif config is not None:
+        raise ConfigError(
+            f"config = {config!r}: a dict, RON text or the path of a RON file"
+        )
+    for key, value in keywords.items():
+        if key not in _KEYWORDS:
+            raise ConfigError(
+                f"{key} = {value!r}: not a keyword of Simulation (allowed: {', '.join(_KEYWORDS)};"
+                " other fields through config=dict)"
+            )
+        *parents, last = _KEYWORDS[key]
+        node = cfg
+        for p in parents:
+            node = node[p]
+        node[last] = value
+    # Validates, and raises ConfigError with the field named.
+    _rheodisk.json_to_ron(json.dumps(cfg))
+    return cfg
+
+
+def _to_arrays(value: Any) -> Any:
+    """JSON values with lists of numbers as numpy arrays."""
+    if isinstance(value, dict):
+        return {k: _to_arrays(v) for k, v in value.items()}
+    if isinstance(value, list) and value and all(
+        isinstance(v, (int, float)) and not isinstance(v, bool) for v in value
+    ):
+        return np.asarray(value)
+    if (
+        isinstance(value, list)
+        and value
+        and all(isinstance(v, list) and v and all(isinstance(x, (int, float)) for x in v) for v in value)
+        and len({len(v) for v in value}) == 1
+    ):
+        return np.asarray(value)
+    if isinstance(value, list):
+        return [_to_arrays(v) for v in value]
+    return value
+
+
+def _to_json(value: Any) -> Any:
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, dict):
+        return {k: _to_json(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_to_json(v) for v in value]
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+class _Progress:
+    """tqdm if installed (tqdm.auto: notebooks too), else a line on stderr."""
+
+    def __init__(self, total: int, enabled: bool):
+        self.total, self.done, self.bar = total, 0, None
+        self.enabled = enabled
+        if not enabled:
+            return
+        try:
+            from tqdm.auto import tqdm
+
+            self.bar = tqdm(total=total, unit="step", unit_scale=True, desc="rheodisk")
+        except ImportError:
+            self.bar = None
+
+    def update(self, steps: int) -> None:
+        self.done += steps
+        if not self.enabled:
+            return
+        if self.bar is not None:
+            self.bar.update(steps)
+        else:
+            sys.stderr.write(f"\rrheodisk: {self.done}/{self.total} steps ({100 * self.done / self.total:.0f} %)")
+            sys.stderr.flush()
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+        elif self.enabled:
+            sys.stderr.write("\n")
+
+
+class Simulation:
+    """One state point in memory: the simulation ``rheodisk run`` builds from the same run file.
+
+    ``Simulation(config=None, *, state=None, progress=True, **keywords)``:
+    ``config`` and the keywords as in :func:`make_config`; ``state`` a
+    saved state (:meth:`state`, or a checkpoint's) that the simulation
+    continues bit for bit. The packing is built (and relaxed by FIRE if the
+    run file says so) by :meth:`relax` or on the first use.
+
+    Samples are taken every ``run.sample_every`` strain; :meth:`timeseries`
+    has them, the same numbers as ``timeseries.csv`` of ``rheodisk run``.
+    """
+
+    #: Work per call into the engine (atom-steps): a Ctrl-C takes effect
+    #: after at most this much (about 0.2 s at 40 ns per atom-step).
+    CHUNK_ATOM_STEPS = 5_000_000
+
+    def __init__(
+        self,
+        config: Union[None, str, os.PathLike, Config] = None,
+        *,
+        state: Optional[Dict[str, Any]] = None,
+        progress: bool = True,
+        **keywords: Any,
+    ):
+        self.config: Config = make_config(config, **keywords)
+        state_json = None if state is None else json.dumps(_to_json(state))
+        self._engine = _rheodisk.Engine(json.dumps(self.config), state_json)
+        self.progress = progress
+
+    def relax(self) -> Optional[Dict[str, float]]:
+        """Builds the packing and relaxes it (FIRE, ``relax`` of the run file);
+        returns FIRE's steps and final max force (``None`` without FIRE)."""
+        info = self._engine.build()
+        return None if info is None else {"steps": info[0], "max_force": info[1]}
+
+    def run(self, strain: Optional[float] = None, *, steps: Optional[int] = None,
+            progress: Optional[bool] = None) -> None:
+        """Shears by ``strain`` (rounded to whole steps) or ``steps`` steps.
+
+        The interpreter lock is released while the engine works. Ctrl-C
+        raises ``KeyboardInterrupt`` after the current chunk of steps; the
+        state is then intact, and ``run`` continues it to the same bits."""
+        if (strain is None) == (steps is None):
+            raise ConfigError(f"strain = {strain!r}, steps = {steps!r}: give exactly one")
+        if steps is not None:
+            if int(steps) != steps or steps <= 0:
+                raise ConfigError(f"steps = {steps!r}: must be a whole number > 0")
+            total = int(steps)
+        else:
+            total = self._engine.steps_for_strain(float(strain))
+        self._engine.build()
+        n = max(1, int(self.config["system"]["n"]))
+        per = self._engine.steps_per_sample()
+        chunk = max(1, self.CHUNK_ATOM_STEPS // n)
+        chunk = max(per, chunk - chunk % per)
+        bar = _Progress(total, self.progress if progress is None else progress)
+        try:
+            done = 0
+            while done < total:
+                k = min(chunk, total - done)
+                self._engine.advance(k)
+                done += k
+                bar.update(k)
+        finally:
+            bar.close()
+
+    @property
+    def steps(self) -> int:
+        """Steps done (FIRE not counted)."""
+        return self._engine.steps()
+
+    @property
+    def strain(self) -> float:
+        """The box strain."""
+        return self._engine.strain()
+
+    def timeseries(self):
+        """The samples as a pandas DataFrame (columns of ``timeseries.csv``),
+        or a dict of numpy arrays when pandas is not installed."""
+        cols = dict(self._engine.columns())
+        try:
+            import pandas as pd
+        except ImportError:
+            return cols
+        return pd.DataFrame(cols)
+
+    def timeseries_csv(self) -> str:
+        """The samples as the text of ``timeseries.csv``."""
+        return self._engine.timeseries_csv()
+
+    def arrays(self) -> Dict[str, Any]:
+        """The disks in their initial order, copies: ``pos`` (N, 2),
+        ``velocity`` (N, 2, peculiar: lab minus the streaming velocity
+        ``gammadot y`` along x), ``velocity_lab``, ``force`` (the last step's),
+        ``diameter``, ``mass`` (N,) and ``box`` ``(L_x, L_y, offset)``."""
+        return self._engine.arrays()
+
+    @property
+    def positions(self) -> np.ndarray:
+        """Positions (N, 2) in the box, initial order; a copy."""
+        return self._engine.positions()
+
+    @property
+    def velocities(self) -> np.ndarray:
+        """Peculiar velocities (N, 2), initial order; a copy."""
+        return self.arrays()["velocity"]
+
+    @property
+    def diameters(self) -> np.ndarray:
+        """Diameters (N,), initial order; a copy."""
+        return self.arrays()["diameter"]
+
+    def state(self) -> Dict[str, Any]:
+        """The full state (what a checkpoint holds), numeric lists as numpy
+        arrays: ``Simulation(config, state=s)`` continues it bit for bit."""
+        return _to_arrays(json.loads(self._engine.state_json()))
+
+    def to_ron(self) -> str:
+        """The run file as RON."""
+        return to_ron(self.config)
+
+    def __repr__(self) -> str:
+        s = self.config["system"]
+        return (
+            f"Simulation(n={s['n']}, phi={s['phi']}, potential={self.config['potential']}, "
+            f"shear_rate={self.config['shear_rate']}, seed={self.config['seed']})"
+        )
+
+
+def run_file(config: Union[str, os.PathLike, Config], out: Union[str, os.PathLike]) -> Dict[str, Any]:
+    """Runs a run file (path, RON text or dict) into the folder ``out``, as
+    ``rheodisk run FILE --out OUT`` (checkpoints, ``summary.json``,
+    ``timeseries.csv``); returns the summary."""
+    cfg = make_config(config)
+    return json.loads(_rheodisk.run_folder(json.dumps(cfg), os.fspath(out)))
+
+
+def resume(folder: Union[str, os.PathLike]) -> Dict[str, Any]:
+    """Continues the run in ``folder`` from its checkpoint, as ``rheodisk run
+    --resume``; returns the summary."""
+    return json.loads(_rheodisk.resume_folder(os.fspath(folder)))
+
+
+def fit(data, sigma=None, err=None, *, model: str = "herschel-bulkley",
+        residual: str = "log", seeds: str = "average") -> Dict[str, Any]:
+    """Fits a flow-curve model as ``rheodisk fit`` does (log residuals of
+    seed averages by default): ``fit(gammadot, sigma, err)`` with arrays,
+    or ``fit(table)`` with a DataFrame or dict with columns ``gammadot``,
+    ``sigma`` and optionally ``sigma_err`` (a campaign table).
+
+    Returns ``params``, ``errors`` (``None`` at a bound), ``errors_scaled``
+    (when chi2_r is above the flag), ``flags``, ``reduced_chi2`` and the
+    whole ``report``."""
+    if sigma is None:
+        table = data
+        gammadot = np.asarray(table["gammadot"], dtype=float)
+        sigma = np.asarray(table["sigma"], dtype=float)
+        if err is None and "sigma_err" in table:
+            err = np.asarray(table["sigma_err"], dtype=float)
+    else:
+        gammadot = np.asarray(data, dtype=float)
+        sigma = np.asarray(sigma, dtype=float)
+    err_list = None if err is None else np.asarray(err, dtype=float).tolist()
+    out = json.loads(
+        _rheodisk.fit_flow(gammadot.tolist(), sigma.tolist(), err_list, model, residual, seeds)
+    )
+    report = out["report"]
+    out["params"] = {p["name"]: p["value"] for p in report["params"]}
+    out["errors"] = {p["name"]: p["stderr"] for p in report["params"]}
+    out["errors_scaled"] = {p["name"]: p["stderr_scaled"] for p in report["params"]}
+    out["flags"] = report["flags"]
+    out["reduced_chi2"] = report["reduced_chi2"]
+    return out

@@ -1,0 +1,406 @@
+//! `rheodisk._rheodisk`: the engine behind the Python package `rheodisk`.
+//!
+//! A thin layer over the Rust crates (no second engine): a run file is a
+//! [`RunConfig`] (passed as JSON text, the Python side keeps it as a dict),
+//! a simulation is the [`Simulation`] that `rheodisk run` builds from it,
+//! and the time series is the run's own [`Sample`]s. Long calls release the
+//! interpreter lock. The Python package (`python/rheodisk/__init__.py`)
+//! adds the user-facing classes, numpy/pandas conversion and progress.
+
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray1, PyArray2};
+use pyo3::create_exception;
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use rheodisk::config::steps_for;
+use rheodisk::{Error, RunConfig, Sample, Simulation};
+use std::path::PathBuf;
+use std::sync::Mutex;
+
+create_exception!(
+    _rheodisk,
+    ConfigError,
+    PyValueError,
+    "A run file or option that is not allowed: the message names the field, the value and what is allowed."
+);
+create_exception!(
+    _rheodisk,
+    RunError,
+    PyRuntimeError,
+    "A run that could not go on (a file that cannot be read or written, an unstable step)."
+);
+
+/// The error as the command line prints it, as a Python exception.
+fn py_err(e: Error) -> PyErr {
+    match &e {
+        Error::Config(_) | Error::Potential(_) | Error::Boundary(_) => {
+            ConfigError::new_err(e.to_string())
+        }
+        _ => RunError::new_err(e.to_string()),
+    }
+}
+
+fn parse_config(config_json: &str) -> PyResult<RunConfig> {
+    let config: RunConfig = serde_json::from_str(config_json)
+        .map_err(|e| ConfigError::new_err(format!("run file: {e}")))?;
+    config
+        .validate()
+        .map_err(|e| ConfigError::new_err(e.to_string()))?;
+    Ok(config)
+}
+
+/// What the engine holds once built.
+struct Built {
+    sim: Simulation,
+    samples: Vec<Sample>,
+}
+
+/// A simulation of one run file, built on first use.
+#[pyclass(module = "rheodisk._rheodisk")]
+struct Engine {
+    config: RunConfig,
+    state: Option<serde_json::Value>,
+    built: Mutex<Option<Built>>,
+}
+
+impl Engine {
+    fn with_built<T>(
+        &self,
+        py: Python<'_>,
+        f: impl FnOnce(&mut Built) -> PyResult<T> + Send,
+    ) -> PyResult<T>
+    where
+        T: Send,
+    {
+        let config = &self.config;
+        let state = &self.state;
+        let built = &self.built;
+        py.detach(|| {
+            let mut guard = built.lock().map_err(|_| {
+                RunError::new_err("the simulation was poisoned by an earlier panic")
+            })?;
+            if guard.is_none() {
+                let sim = config.simulation(state.clone()).map_err(py_err)?;
+                *guard = Some(Built {
+                    sim,
+                    samples: Vec::new(),
+                });
+            }
+            f(guard.as_mut().expect("built above"))
+        })
+    }
+}
+
+/// Order of the disks by their id (the initial order).
+fn by_id(id: &[u32]) -> Vec<usize> {
+    let mut order = vec![0; id.len()];
+    for (i, &k) in id.iter().enumerate() {
+        order[k as usize] = i;
+    }
+    order
+}
+
+fn pairs<'py>(py: Python<'py>, v: Vec<f64>) -> Bound<'py, PyArray2<f64>> {
+    let n = v.len() / 2;
+    Array2::from_shape_vec((n, 2), v)
+        .expect("two components a disk")
+        .into_pyarray(py)
+}
+
+#[pymethods]
+impl Engine {
+    /// A simulation of `config_json` (a run file as JSON), from a fresh
+    /// packing or, with `state_json`, from a saved state (a run folder's
+    /// checkpoint state or `Engine.state_json()`), which it continues
+    /// exactly.
+    #[new]
+    #[pyo3(signature = (config_json, state_json = None))]
+    fn new(config_json: &str, state_json: Option<&str>) -> PyResult<Self> {
+        let config = parse_config(config_json)?;
+        let state = state_json
+            .map(serde_json::from_str)
+            .transpose()
+            .map_err(|e| ConfigError::new_err(format!("state: {e}")))?;
+        Ok(Engine {
+            config,
+            state,
+            built: Mutex::new(None),
+        })
+    }
+
+    /// Builds the packing (relaxed by FIRE if the run file says so);
+    /// returns FIRE's steps and final max force, or `None` without FIRE.
+    fn build(&self, py: Python<'_>) -> PyResult<Option<(u64, f64)>> {
+        self.with_built(py, |b| {
+            Ok(b.sim.relaxation().map(|r| (r.steps, r.max_force)))
+        })
+    }
+
+    /// Advances `steps` steps with the interpreter lock released, recording
+    /// a sample at every sampling step; returns the samples recorded.
+    fn advance(&self, py: Python<'_>, steps: u64) -> PyResult<usize> {
+        self.with_built(py, |b| {
+            let before = b.samples.len();
+            let samples = &mut b.samples;
+            b.sim
+                .advance(steps, &mut |s| samples.push(Sample::from_snapshot(s)))
+                .map_err(py_err)?;
+            Ok(b.samples.len() - before)
+        })
+    }
+
+    /// Steps for `strain` at the run file's rate and timestep (at least 1).
+    fn steps_for_strain(&self, strain: f64) -> PyResult<u64> {
+        if !(strain.is_finite() && strain > 0.0) {
+            return Err(ConfigError::new_err(format!(
+                "strain = {strain}: must be finite and > 0"
+            )));
+        }
+        Ok(steps_for(
+            strain,
+            self.config.shear_rate,
+            self.config.integrator.dt,
+        ))
+    }
+
+    /// Steps between samples.
+    fn steps_per_sample(&self) -> u64 {
+        self.config.steps_per_sample()
+    }
+
+    /// Steps done.
+    fn steps(&self, py: Python<'_>) -> PyResult<u64> {
+        self.with_built(py, |b| Ok(b.sim.dynamics().steps()))
+    }
+
+    /// The box strain.
+    fn strain(&self, py: Python<'_>) -> PyResult<f64> {
+        self.with_built(py, |b| Ok(b.sim.dynamics().strain()))
+    }
+
+    /// The time series as `rheodisk run` writes it (`timeseries.csv`).
+    fn timeseries_csv(&self, py: Python<'_>) -> PyResult<String> {
+        self.with_built(py, |b| Ok(rheodisk::run::timeseries_csv(&b.samples)))
+    }
+
+    /// The time series as columns: `(name, array)` in the order of
+    /// `timeseries.csv`.
+    fn columns<'py>(&self, py: Python<'py>) -> PyResult<Vec<(String, Bound<'py, PyArray1<f64>>)>> {
+        let cols: Vec<Vec<f64>> = self.with_built(py, |b| {
+            let k = Sample::COLUMNS.len();
+            let mut cols = vec![Vec::with_capacity(b.samples.len()); k];
+            for s in &b.samples {
+                for (c, v) in cols.iter_mut().zip(s.values()) {
+                    c.push(v);
+                }
+            }
+            Ok(cols)
+        })?;
+        Ok(Sample::COLUMNS
+            .iter()
+            .zip(cols)
+            .map(|(name, c)| ((*name).to_owned(), c.into_pyarray(py)))
+            .collect())
+    }
+
+    /// The disks in their initial order: `pos` (N, 2) in the box,
+    /// `velocity` (N, 2) peculiar (lab minus the streaming velocity),
+    /// `velocity_lab` (N, 2), `force` (N, 2), `diameter`, `mass` (N,), and
+    /// `box` `(L_x, L_y, offset)`. Copies, not views.
+    fn arrays<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        type Flat = (
+            Vec<f64>,
+            Vec<f64>,
+            Vec<f64>,
+            Vec<f64>,
+            Vec<f64>,
+            Vec<f64>,
+            [f64; 3],
+        );
+        let (pos, vel, lab, force, diameter, mass, bx): Flat = self.with_built(py, |b| {
+            let snap = b.sim.dynamics().snapshot();
+            let p = snap.particles;
+            let order = by_id(&p.id);
+            let n = order.len();
+            let (mut pos, mut vel, mut lab, mut force) = (
+                Vec::with_capacity(2 * n),
+                Vec::with_capacity(2 * n),
+                Vec::with_capacity(2 * n),
+                Vec::with_capacity(2 * n),
+            );
+            let (lx, ly) = snap.box_lengths;
+            let boundary = rheodisk::LeesEdwards::at_strain(lx, ly, snap.shear_rate, snap.strain)
+                .map_err(|e| RunError::new_err(e.to_string()))?;
+            use rheodisk::Boundary as _;
+            for &i in &order {
+                let (r, c, f) = (p.pos[i], p.vel[i], snap.force[i]);
+                let v = c + boundary.streaming_velocity(r);
+                pos.extend([r.x, r.y]);
+                vel.extend([c.x, c.y]);
+                lab.extend([v.x, v.y]);
+                force.extend([f.x, f.y]);
+            }
+            let diameter = order.iter().map(|&i| p.diameter[i]).collect();
+            let mass = order.iter().map(|&i| p.mass[i]).collect();
+            Ok((
+                pos,
+                vel,
+                lab,
+                force,
+                diameter,
+                mass,
+                [lx, ly, boundary.offset()],
+            ))
+        })?;
+        let d = PyDict::new(py);
+        d.set_item("pos", pairs(py, pos))?;
+        d.set_item("velocity", pairs(py, vel))?;
+        d.set_item("velocity_lab", pairs(py, lab))?;
+        d.set_item("force", pairs(py, force))?;
+        d.set_item("diameter", diameter.into_pyarray(py))?;
+        d.set_item("mass", mass.into_pyarray(py))?;
+        d.set_item("box", bx)?;
+        Ok(d)
+    }
+
+    /// Positions (N, 2) in the box, in the disks' initial order; a copy.
+    fn positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let flat = self.with_built(py, |b| {
+            let p = b.sim.dynamics().particles();
+            let mut flat = vec![0.0; 2 * p.pos.len()];
+            for (r, &k) in p.pos.iter().zip(&p.id) {
+                let k = 2 * k as usize;
+                flat[k] = r.x;
+                flat[k + 1] = r.y;
+            }
+            Ok(flat)
+        })?;
+        Ok(pairs(py, flat))
+    }
+
+    /// The state a checkpoint holds, as JSON text: `Engine(config, state)`
+    /// continues it bit for bit.
+    fn state_json(&self, py: Python<'_>) -> PyResult<String> {
+        self.with_built(py, |b| Ok(b.sim.dynamics().state_json().to_string()))
+    }
+
+    /// The run file as JSON text.
+    fn config_json(&self) -> String {
+        serde_json::to_string(&self.config).expect("a run file serialises")
+    }
+}
+
+/// The default run file (what `rheodisk run` runs without a file) as JSON.
+#[pyfunction]
+fn default_config_json() -> String {
+    serde_json::to_string(&RunConfig::default()).expect("a run file serialises")
+}
+
+/// A run file in RON to JSON (validated).
+#[pyfunction]
+fn ron_to_json(text: &str) -> PyResult<String> {
+    let config = RunConfig::from_ron(text).map_err(|e| ConfigError::new_err(e.to_string()))?;
+    config
+        .validate()
+        .map_err(|e| ConfigError::new_err(e.to_string()))?;
+    Ok(serde_json::to_string(&config).expect("a run file serialises"))
+}
+
+/// A run file in JSON to RON (validated), as `rheodisk run` writes
+/// `config.ron`.
+#[pyfunction]
+fn json_to_ron(config_json: &str) -> PyResult<String> {
+    Ok(parse_config(config_json)?.to_ron())
+}
+
+/// Runs the run file `config_json` into the folder `out` as `rheodisk run`
+/// does (checkpoints, `summary.json`); returns the summary as JSON.
+#[pyfunction]
+fn run_folder(py: Python<'_>, config_json: &str, out: PathBuf) -> PyResult<String> {
+    let config = parse_config(config_json)?;
+    let outcome = py
+        .detach(|| rheodisk::run::start(&config, &out, &mut |_| {}))
+        .map_err(py_err)?;
+    Ok(serde_json::to_string(&outcome.summary).expect("a summary serialises"))
+}
+
+/// Continues the run in `dir` from its checkpoint, as `rheodisk run
+/// --resume`; returns the summary as JSON.
+#[pyfunction]
+fn resume_folder(py: Python<'_>, dir: PathBuf) -> PyResult<String> {
+    let outcome = py
+        .detach(|| rheodisk::run::resume(&dir, &mut |_| {}))
+        .map_err(py_err)?;
+    Ok(serde_json::to_string(&outcome.summary).expect("a summary serialises"))
+}
+
+/// Fits `model` to a flow curve through the path of `rheodisk fit` and
+/// `rheodisk figures` (log residuals of seed averages by default); returns
+/// the report as JSON (parameters, errors, flags, AIC/BIC).
+#[pyfunction]
+#[pyo3(signature = (gammadot, sigma, err = None, model = "herschel-bulkley", residual = "log", seeds = "average"))]
+fn fit_flow(
+    gammadot: Vec<f64>,
+    sigma: Vec<f64>,
+    err: Option<Vec<f64>>,
+    model: &str,
+    residual: &str,
+    seeds: &str,
+) -> PyResult<String> {
+    use rheo_models::{FlowFitOptions, FlowPoint};
+    if gammadot.len() != sigma.len() || err.as_ref().is_some_and(|e| e.len() != sigma.len()) {
+        return Err(ConfigError::new_err(format!(
+            "gammadot, sigma and err need one value a point: {} rates, {} stresses, {} errors",
+            gammadot.len(),
+            sigma.len(),
+            err.as_ref().map_or(sigma.len(), Vec::len)
+        )));
+    }
+    let m = rheo_models::models::model_by_name(model)
+        .map_err(|e| ConfigError::new_err(format!("model `{model}`: {e}")))?;
+    let opts = FlowFitOptions {
+        residual: residual
+            .parse()
+            .map_err(|e: String| ConfigError::new_err(format!("residual: {e}")))?,
+        seeds: seeds
+            .parse()
+            .map_err(|e: String| ConfigError::new_err(format!("seeds: {e}")))?,
+        ..FlowFitOptions::default()
+    };
+    let points: Vec<FlowPoint> = (0..sigma.len())
+        .map(|i| FlowPoint {
+            gammadot: gammadot[i],
+            sigma: sigma[i],
+            err: err.as_ref().map(|e| e[i]),
+            seed: None,
+        })
+        .collect();
+    // A fit takes milliseconds: it keeps the interpreter lock.
+    let fit = rheo_models::fit_flow_curve(m.as_ref(), &points, &opts)
+        .map_err(|e| RunError::new_err(format!("fit of {model}: {e}")))?;
+    Ok(serde_json::json!({
+        "model": fit.model,
+        "residual": residual,
+        "seeds": seeds,
+        "errors_used": fit.errors_used,
+        "n_input_points": fit.n_input_points,
+        "report": fit.report,
+    })
+    .to_string())
+}
+
+#[pymodule]
+fn _rheodisk(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Engine>()?;
+    m.add_function(wrap_pyfunction!(default_config_json, m)?)?;
+    m.add_function(wrap_pyfunction!(ron_to_json, m)?)?;
+    m.add_function(wrap_pyfunction!(json_to_ron, m)?)?;
+    m.add_function(wrap_pyfunction!(run_folder, m)?)?;
+    m.add_function(wrap_pyfunction!(resume_folder, m)?)?;
+    m.add_function(wrap_pyfunction!(fit_flow, m)?)?;
+    m.add("ConfigError", m.py().get_type::<ConfigError>())?;
+    m.add("RunError", m.py().get_type::<RunError>())?;
+    m.add("VERSION", rheodisk::VERSION)?;
+    Ok(())
+}

@@ -1,0 +1,190 @@
+"""The Python package against the program: same bits, round trips, interrupts, errors.
+
+Run by `.ci/run` after `pip install ./python`. With RHEODISK_BIN (the
+`rheodisk` program) set, the time series is compared with the program's as
+well; otherwise with `rheodisk.run_file`, which calls the same run function.
+"""
+
+import os
+import signal
+import subprocess
+import threading
+
+import numpy as np
+import pytest
+
+import rheodisk
+
+# The default state point, short: 2500 steps at N = 1000.
+SHORT = {"run": {"strain": 0.5, "transient": 0.1, "checkpoint_every": 0.25}}
+
+
+def short_config(**keywords):
+    return rheodisk.make_config(SHORT, **keywords)
+
+
+def test_default_point_gives_the_bits_of_rheodisk_run(tmp_path):
+    cfg = short_config()
+    sim = rheodisk.Simulation(cfg, progress=False)
+    sim.relax()
+    sim.run(strain=cfg["run"]["strain"])
+    ours = sim.timeseries_csv()
+    summary = rheodisk.run_file(cfg, tmp_path / "lib")
+    assert summary["n"] == 1000
+    assert (tmp_path / "lib" / "timeseries.csv").read_text() == ours
+    program = os.environ.get("RHEODISK_BIN")
+    if program:
+        ron = tmp_path / "short.ron"
+        ron.write_text(rheodisk.to_ron(cfg))
+        subprocess.run(
+            [program, "run", str(ron), "--out", str(tmp_path / "cli"), "--quiet"],
+            check=True,
+            capture_output=True,
+        )
+        assert (tmp_path / "cli" / "timeseries.csv").read_text() == ours
+    df = sim.timeseries()
+    assert len(df["strain"]) == ours.count("\n") - 1
+    assert np.all(np.diff(np.asarray(df["strain"])) > 0)
+
+
+def test_a_run_file_goes_to_ron_and_back():
+    cfg = short_config(phi=0.85, potential=rheodisk.HarmonicAttractive(u=2e-3), seed=7)
+    text = rheodisk.to_ron(cfg)
+    assert "HarmonicAttractive" in text and "0.85" in text
+    # to_ron stamps the program's version, as config.ron has it.
+    back = rheodisk.from_ron(text)
+    assert back.pop("program_version") == rheodisk.__version__
+    assert cfg.pop("program_version") is None
+    assert back == cfg
+    assert rheodisk.from_ron(rheodisk.to_ron(back)) == dict(back, program_version=rheodisk.__version__)
+
+
+def test_a_state_continues_bit_for_bit_in_a_new_simulation():
+    cfg = short_config(n=256)
+    a = rheodisk.Simulation(cfg, progress=False)
+    a.run(steps=400)
+    state = a.state()
+    assert any(isinstance(v, np.ndarray) for v in state.values())
+    b = rheodisk.Simulation(cfg, state=state, progress=False)
+    a.run(steps=600)
+    b.run(steps=600)
+    assert a.steps == b.steps == 1000
+    assert np.array_equal(a.positions, b.positions)
+    assert np.array_equal(a.velocities, b.velocities)
+    # b's samples are a's after the state.
+    ta, tb = a.timeseries(), b.timeseries()
+    k = len(tb["strain"])
+    for col in ("sigma", "pressure", "z", "energy_potential"):
+        assert np.array_equal(np.asarray(ta[col])[-k:], np.asarray(tb[col])), col
+
+
+def test_ctrl_c_stops_between_chunks_and_the_run_resumes_to_the_same_bits():
+    cfg = short_config()
+    total = 40_000
+    ref = rheodisk.Simulation(cfg, progress=False)
+    ref.run(steps=total)
+    sim = rheodisk.Simulation(cfg, progress=False)
+    sim.relax()
+    timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        sim.run(steps=total)
+    timer.cancel()
+    done = sim.steps
+    assert 0 < done < total
+    sim.run(steps=total - done)
+    assert sim.timeseries_csv() == ref.timeseries_csv()
+    assert np.array_equal(sim.positions, ref.positions)
+
+
+def test_arrays_are_the_disks_in_their_initial_order():
+    sim = rheodisk.Simulation(short_config(n=400), progress=False)
+    sim.run(steps=200)
+    a = sim.arrays()
+    lx, ly, offset = a["box"]
+    assert a["pos"].shape == (400, 2) and a["velocity"].shape == (400, 2)
+    assert np.all((a["pos"] >= 0) & (a["pos"] < [lx, ly]))
+    # Bidisperse 50:50, size ratio 1.4.
+    assert sorted(set(np.round(a["diameter"], 12))) == [1.0, 1.4]
+    assert abs(offset) <= lx
+    # Lab velocity = peculiar + gammadot y x.
+    rate = sim.config["shear_rate"]
+    stream = a["velocity_lab"][:, 0] - a["velocity"][:, 0]
+    assert np.allclose(stream, rate * a["pos"][:, 1], rtol=1e-12, atol=1e-15)
+    assert np.array_equal(a["velocity_lab"][:, 1], a["velocity"][:, 1])
+    # Reading twice gives the same copy.
+    b = sim.arrays()
+    assert np.array_equal(a["pos"], b["pos"])
+    assert np.array_equal(sim.positions, a["pos"])
+
+
+def test_bad_values_name_the_field_the_value_and_what_is_allowed(tmp_path):
+    with pytest.raises(rheodisk.ConfigError) as e:
+        rheodisk.Simulation(phi=1.5)
+    assert "phi" in str(e.value) and "1.5" in str(e.value)
+    with pytest.raises(rheodisk.ConfigError) as e:
+        rheodisk.Simulation(potential=rheodisk.HarmonicAttractive(u=-1.0))
+    assert "-1" in str(e.value)
+    with pytest.raises(rheodisk.ConfigError) as e:
+        rheodisk.Simulation(temperature=1.0)
+    assert "temperature" in str(e.value) and "allowed" in str(e.value)
+    sim = rheodisk.Simulation(short_config(n=64), progress=False)
+    with pytest.raises(rheodisk.ConfigError):
+        sim.run(strain=-1.0)
+    with pytest.raises(rheodisk.ConfigError):
+        sim.run()
+    program = os.environ.get("RHEODISK_BIN")
+    if program:
+        # The program says the same.
+        bad = tmp_path / "bad.ron"
+        bad.write_text(_ron_with_phi(1.5))
+        out = subprocess.run(
+            [program, "run", str(bad), "--out", str(tmp_path / "bad")],
+            capture_output=True,
+            text=True,
+        )
+        assert out.returncode != 0
+        with pytest.raises(rheodisk.ConfigError) as e:
+            rheodisk.Simulation(str(bad))
+        assert str(e.value) in out.stderr, (str(e.value), out.stderr)
+
+
+def _ron_with_phi(phi):
+    """The default run file's RON with another phi (to_ron would refuse a bad one)."""
+    good = rheodisk.default_config()
+    text = rheodisk.to_ron(good)
+    old = f"phi: {good['system']['phi']}"
+    assert old in text
+    return text.replace(old, f"phi: {phi}")
+
+
+def test_fit_gives_the_parameters_of_a_known_herschel_bulkley_curve():
+    rate = np.logspace(-5, -1, 12)
+    sigma = 1e-3 + 0.2 * rate**0.5
+    err = 0.01 * sigma
+    out = rheodisk.fit(rate, sigma, err, model="herschel-bulkley")
+    p = out["params"]
+    assert abs(p["sigma_y"] / 1e-3 - 1) < 1e-6
+    assert abs(p["n"] - 0.5) < 1e-6
+    assert out["flags"] == []
+    table = {"gammadot": rate, "sigma": sigma, "sigma_err": err}
+    assert rheodisk.fit(table, model="hb")["params"] == p
+    with pytest.raises(rheodisk.ConfigError):
+        rheodisk.fit(rate, sigma[:-1])
+    with pytest.raises(rheodisk.ConfigError):
+        rheodisk.fit(rate, sigma, model="no-such-model")
+
+
+def test_the_quickstart_notebook_runs(tmp_path):
+    nbformat = pytest.importorskip("nbformat")
+    nbclient = pytest.importorskip("nbclient")
+    here = os.path.dirname(os.path.abspath(__file__))
+    path = os.path.join(here, "..", "..", "examples", "quickstart.ipynb")
+    nb = nbformat.read(path, as_version=4)
+    client = nbclient.NotebookClient(
+        nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}
+    )
+    client.execute()
+    assert (tmp_path / "quickstart.png").stat().st_size > 10_000
+    errors = [o for c in nb.cells for o in c.get("outputs", []) if o.get("output_type") == "error"]
+    assert not errors
