@@ -50,6 +50,8 @@ __all__ = [
     "run_file",
     "resume",
     "fit",
+    "sweep",
+    "read_table",
 ]
 
 Config = Dict[str, Any]
@@ -388,3 +390,51 @@ def fit(data, sigma=None, err=None, *, model: str = "herschel-bulkley",
     out["flags"] = report["flags"]
     out["reduced_chi2"] = report["reduced_chi2"]
     return out
+
+
+def read_table(path: Union[str, os.PathLike]):
+    """A campaign table (``table.csv``) as a pandas DataFrame, or a dict of
+    numpy arrays (numbers) and lists (text) without pandas."""
+    try:
+        import pandas as pd
+    except ImportError:
+        import csv
+
+        with open(path, newline="", encoding="utf-8") as f:
+            rows = list(csv.DictReader(f))
+        out: Dict[str, Any] = {}
+        for key in rows[0].keys() if rows else []:
+            values = [r[key] for r in rows]
+            try:
+                out[key] = np.array([float(v) if v != "" else np.nan for v in values])
+            except ValueError:
+                out[key] = values
+        return out
+    return pd.read_csv(path)
+
+
+def sweep(campaign: Union[str, os.PathLike], out: Union[str, os.PathLike, None] = None, *,
+          jobs: int = 1, progress: bool = True):
+    """Runs a campaign as ``rheodisk sweep``: ``campaign`` a preset name
+    (``paper-quick``, ...), a campaign file, RON text, or a campaign folder
+    (which runs in place). ``out`` defaults to ``campaigns/NAME``. Returns
+    the campaign table (:func:`read_table`).
+
+    The engine works with the interpreter lock released. Ctrl-C stops it
+    between points and raises ``KeyboardInterrupt``; finished points are
+    kept, and calling ``sweep`` again continues."""
+    campaign = os.fspath(campaign)
+    if out is None:
+        if os.path.isdir(campaign):
+            out = campaign
+        else:
+            name = campaign
+            if os.path.isfile(campaign) or "(" in campaign:
+                text = open(campaign, encoding="utf-8").read() if os.path.isfile(campaign) else campaign
+                import re
+
+                m = re.search(r"name\s*:\s*\"([^\"]+)\"", text)
+                name = m.group(1) if m else "campaign"
+            out = os.path.join("campaigns", name)
+    table = _rheodisk.sweep(campaign, os.fspath(out), int(jobs), bool(progress))
+    return read_table(table)

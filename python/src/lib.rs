@@ -390,6 +390,119 @@ fn fit_flow(
     .to_string())
 }
 
+/// Stops a sweep between points when Python has a signal pending (Ctrl-C),
+/// and counts the points done.
+struct SweepMonitor {
+    done: std::sync::atomic::AtomicUsize,
+    interrupted: std::sync::atomic::AtomicBool,
+    progress: bool,
+    total: std::sync::atomic::AtomicUsize,
+}
+
+impl rheodisk_campaign::sweep::Monitor for SweepMonitor {
+    fn planned(
+        &self,
+        _plan: &rheodisk_campaign::Plan,
+        pending: &[&rheodisk_campaign::PlannedPoint],
+    ) {
+        self.total
+            .store(pending.len(), std::sync::atomic::Ordering::Relaxed);
+    }
+
+    fn point_finished(
+        &self,
+        point: &rheodisk_campaign::PlannedPoint,
+        _row: &rheodisk_campaign::TableRow,
+    ) {
+        let done = self.done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+        if self.progress {
+            eprintln!(
+                "rheodisk sweep: {done}/{} points, {} done",
+                self.total.load(std::sync::atomic::Ordering::Relaxed),
+                point.id
+            );
+        }
+    }
+
+    fn keep_going(&self) -> bool {
+        let pending = Python::attach(|py| py.check_signals().is_err());
+        if pending {
+            self.interrupted
+                .store(true, std::sync::atomic::Ordering::Relaxed);
+        }
+        !pending && !self.interrupted.load(std::sync::atomic::Ordering::Relaxed)
+    }
+}
+
+/// Runs a campaign (a preset name, a campaign file's path, RON text, or an
+/// existing campaign folder, which runs in place) into `out` with `jobs`
+/// chains at once, as `rheodisk sweep`; returns the path of `table.csv`.
+/// Ctrl-C stops it between points (finished points are kept; calling it
+/// again continues).
+#[pyfunction]
+#[pyo3(signature = (campaign, out, jobs = 1, progress = true))]
+fn sweep(
+    py: Python<'_>,
+    campaign: &str,
+    out: PathBuf,
+    jobs: usize,
+    progress: bool,
+) -> PyResult<String> {
+    use rheodisk_campaign::{Campaign, Plan, presets};
+    let cfg = |e: rheodisk_campaign::CampaignError| ConfigError::new_err(e.to_string());
+    if jobs == 0 {
+        return Err(ConfigError::new_err(
+            "jobs = 0: allowed is 1 or more chains at once",
+        ));
+    }
+    let path = std::path::Path::new(campaign);
+    let (plan, dir) = if path.is_dir() {
+        (
+            rheodisk_campaign::sweep::open(path).map_err(cfg)?,
+            path.to_owned(),
+        )
+    } else {
+        let text = if path.is_file() {
+            std::fs::read_to_string(path)
+                .map_err(|e| RunError::new_err(format!("{}: {e}", path.display())))?
+        } else if let Some(text) = presets::preset_text(campaign) {
+            text.to_owned()
+        } else if campaign.contains('(') {
+            campaign.to_owned()
+        } else {
+            let known: Vec<&str> = presets::PRESETS.iter().map(|(n, _)| *n).collect();
+            return Err(ConfigError::new_err(format!(
+                "campaign = {campaign:?}: neither a campaign file, a campaign folder, RON text nor a preset; presets are {}",
+                known.join(", ")
+            )));
+        };
+        let c = Campaign::from_ron(&text).map_err(cfg)?;
+        (Plan::new(&c).map_err(cfg)?, out)
+    };
+    let monitor = SweepMonitor {
+        done: 0.into(),
+        interrupted: false.into(),
+        progress,
+        total: 0.into(),
+    };
+    let report = py.detach(|| rheodisk_campaign::sweep::sweep(&plan, &dir, jobs, &monitor));
+    if monitor
+        .interrupted
+        .load(std::sync::atomic::Ordering::Relaxed)
+    {
+        return Err(pyo3::exceptions::PyKeyboardInterrupt::new_err(format!(
+            "sweep of {} stopped between points: {} finished now; call sweep again to continue",
+            dir.display(),
+            monitor.done.load(std::sync::atomic::Ordering::Relaxed)
+        )));
+    }
+    report.map_err(|e| RunError::new_err(e.to_string()))?;
+    Ok(dir
+        .join(rheodisk_campaign::table::TABLE_FILE)
+        .to_string_lossy()
+        .into_owned())
+}
+
 #[pymodule]
 fn _rheodisk(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Engine>()?;
@@ -399,6 +512,7 @@ fn _rheodisk(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run_folder, m)?)?;
     m.add_function(wrap_pyfunction!(resume_folder, m)?)?;
     m.add_function(wrap_pyfunction!(fit_flow, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add("ConfigError", m.py().get_type::<ConfigError>())?;
     m.add("RunError", m.py().get_type::<RunError>())?;
     m.add("VERSION", rheodisk::VERSION)?;

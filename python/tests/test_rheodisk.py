@@ -188,3 +188,42 @@ def test_the_quickstart_notebook_runs(tmp_path):
     assert (tmp_path / "quickstart.png").stat().st_size > 10_000
     errors = [o for c in nb.cells for o in c.get("outputs", []) if o.get("output_type") == "error"]
     assert not errors
+
+
+TINY_CAMPAIGN = """(
+    name: "pytiny",
+    description: "two chains of two rates, N = 100",
+    base: (
+        relax: Some((force_tolerance: 1e-4, max_steps: 5000, dt: 0.05)),
+        run: (sample_every: 0.02, blocks: 8, checkpoint_every: 0.1),
+    ),
+    grids: [(phi: [0.82], u: [0.0, 2e-3], gammadot: [1e-2, 5e-3], n: [100], seeds: [1])],
+    strain: [(min_rate: 0.0, strain: 1.0, transient: 0.5, chained_transient: 0.25)],
+    jobs: 1,
+)"""
+
+
+def test_a_campaign_from_python_gives_the_table_of_rheodisk_sweep(tmp_path):
+    table = rheodisk.sweep(TINY_CAMPAIGN, tmp_path / "py", jobs=2, progress=False)
+    assert len(table["phi"]) == 4
+    assert sorted(set(np.asarray(table["u"]))) == [0.0, 2e-3]
+    # Again: every point is finished, nothing runs, the same table.
+    again = rheodisk.sweep(tmp_path / "py", progress=False)
+    for col in ("sigma", "z", "pressure"):
+        assert np.array_equal(np.asarray(table[col]), np.asarray(again[col])), col
+    program = os.environ.get("RHEODISK_BIN")
+    if program:
+        ron = tmp_path / "tiny.ron"
+        ron.write_text(TINY_CAMPAIGN)
+        subprocess.run(
+            [program, "sweep", str(ron), "--out", str(tmp_path / "cli"), "--quiet"],
+            check=True,
+            capture_output=True,
+        )
+        cli = rheodisk.read_table(tmp_path / "cli" / "table.csv")
+        for col in ("sigma", "z", "pressure", "steps"):
+            assert np.array_equal(np.asarray(table[col]), np.asarray(cli[col])), col
+    with pytest.raises(rheodisk.ConfigError):
+        rheodisk.sweep("no-such-preset", tmp_path / "x", progress=False)
+    with pytest.raises(rheodisk.ConfigError):
+        rheodisk.sweep(TINY_CAMPAIGN, tmp_path / "y", jobs=0, progress=False)
