@@ -52,6 +52,8 @@ __all__ = [
     "fit",
     "sweep",
     "read_table",
+    "analyse",
+    "figures",
 ]
 
 Config = Dict[str, Any]
@@ -438,3 +440,19 @@ def sweep(campaign: Union[str, os.PathLike], out: Union[str, os.PathLike, None] 
             out = os.path.join("campaigns", name)
     table = _rheodisk.sweep(campaign, os.fspath(out), int(jobs), bool(progress))
     return read_table(table)
+
+
+def analyse(table: Union[str, os.PathLike]) -> Dict[str, Any]:
+    """The fits behind the study's figures and the validation table of a
+    campaign table (``table.csv`` or its folder), as ``rheodisk figures``
+    writes them (``fits``: ``fits.json``; ``validation``:
+    ``validation.json``; ``validation_md``), without drawing."""
+    fits, validation, md = _rheodisk.analyse_table(os.fspath(table))
+    return {"fits": json.loads(fits), "validation": json.loads(validation), "validation_md": md}
+
+
+def figures(table: Union[str, os.PathLike], out: Union[str, os.PathLike]) -> list:
+    """Draws the study's figures 1-4 of a campaign table into ``out`` (PNG,
+    SVG, the CSV of each and its matplotlib script, ``fits.json``,
+    ``validation.md``), as ``rheodisk figures``; returns the files."""
+    return _rheodisk.draw_figures(os.fspath(table), os.fspath(out))

@@ -503,6 +503,47 @@ fn sweep(
         .into_owned())
 }
 
+/// The campaign table at `table` (a `table.csv` or its folder).
+fn read_rows(table: &std::path::Path) -> PyResult<Vec<rheodisk_campaign::TableRow>> {
+    let path = if table.is_dir() {
+        table.join(rheodisk_campaign::table::TABLE_FILE)
+    } else {
+        table.to_owned()
+    };
+    rheodisk_campaign::table::read(&path).map_err(|e| ConfigError::new_err(e.to_string()))
+}
+
+/// The fits and the validation table of a campaign table, as `rheodisk
+/// figures` writes them to `fits.json` and `validation.json`, without
+/// drawing; returns `(fits, validation, validation_md)` with the first two
+/// as JSON text.
+#[pyfunction]
+fn analyse_table(table: PathBuf) -> PyResult<(String, String, String)> {
+    let a = rheodisk_figures::analyse(&read_rows(&table)?);
+    Ok((
+        a.fits.to_string(),
+        a.validation.to_string(),
+        a.validation_md,
+    ))
+}
+
+/// Draws the figures of a campaign table into `out`, as `rheodisk
+/// figures`; returns the files written.
+#[pyfunction]
+fn draw_figures(py: Python<'_>, table: PathBuf, out: PathBuf) -> PyResult<Vec<String>> {
+    let rows = read_rows(&table)?;
+    let report = py
+        .detach(|| rheodisk_figures::draw_figures(&rows, &out))
+        .map_err(|e| RunError::new_err(e.to_string()))?;
+    let mut files: Vec<String> = report
+        .drawn
+        .iter()
+        .flat_map(|d| d.files.iter().map(|f| f.to_string_lossy().into_owned()))
+        .collect();
+    files.push(report.fits.to_string_lossy().into_owned());
+    Ok(files)
+}
+
 #[pymodule]
 fn _rheodisk(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Engine>()?;
@@ -513,6 +554,8 @@ fn _rheodisk(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(resume_folder, m)?)?;
     m.add_function(wrap_pyfunction!(fit_flow, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(analyse_table, m)?)?;
+    m.add_function(wrap_pyfunction!(draw_figures, m)?)?;
     m.add("ConfigError", m.py().get_type::<ConfigError>())?;
     m.add("RunError", m.py().get_type::<RunError>())?;
     m.add("VERSION", rheodisk::VERSION)?;

@@ -223,6 +223,14 @@ def test_a_campaign_from_python_gives_the_table_of_rheodisk_sweep(tmp_path):
         cli = rheodisk.read_table(tmp_path / "cli" / "table.csv")
         for col in ("sigma", "z", "pressure", "steps"):
             assert np.array_equal(np.asarray(table[col]), np.asarray(cli[col])), col
+    # The figure data of the table: flow-curve fits of both curves.
+    a = rheodisk.analyse(tmp_path / "py")
+    curves = a["fits"]["fig1a_flow_curves_fixed_phi"]
+    assert a["fits"]["table"]["rows"] == 4
+    assert "skipped" in curves or len(curves["curves"]) == 2
+    assert any(r["key"] == "phi_J" for r in a["validation"]["rows"])
+    files = rheodisk.figures(tmp_path / "py", tmp_path / "fig")
+    assert any(f.endswith("fits.json") for f in files)
     with pytest.raises(rheodisk.ConfigError):
         rheodisk.sweep("no-such-preset", tmp_path / "x", progress=False)
     with pytest.raises(rheodisk.ConfigError):
