@@ -41,6 +41,11 @@ __all__ = [
     "RunError",
     "HarmonicAttractive",
     "Hertzian",
+    "OverlapDamping",
+    "FullRangeDamping",
+    "NoDamping",
+    "LeesEdwards",
+    "Walls",
     "Simulation",
     "default_config",
     "from_ron",
@@ -67,6 +72,32 @@ def HarmonicAttractive(u: float, eps: float = 1.0) -> Config:
 def Hertzian(eps: float = 1.0) -> Config:
     """Hertzian repulsion ``eps (1 - r/d)^(5/2)``, no attraction."""
     return {"Hertzian": {"eps": float(eps)}}
+
+
+def OverlapDamping(b: float = 2.0) -> Config:
+    """Normal damping ``b`` while disks overlap (the study's)."""
+    return {"Overlap": {"b": float(b)}}
+
+
+def FullRangeDamping(b: float = 2.0) -> Config:
+    """Normal damping ``b`` over the whole interaction range."""
+    return {"FullRange": {"b": float(b)}}
+
+
+def NoDamping() -> str:
+    """No pair damping."""
+    return "None"
+
+
+def LeesEdwards() -> str:
+    """Lees-Edwards boundaries at the imposed rate (the default box)."""
+    return "LeesEdwards"
+
+
+def Walls(thickness: float, mass: Optional[float] = None) -> Config:
+    """Rough walls cut from the packing, periodic in x; a run between walls
+    needs ``stages`` (docs/shear-bands.md)."""
+    return {"Walls": {"thickness": float(thickness), "mass": None if mass is None else float(mass)}}
 
 
 def default_config() -> Config:
@@ -102,9 +133,13 @@ _KEYWORDS = {
     "dt": ("integrator", "dt"),
     "scheme": ("integrator", "scheme"),
     "threads": ("integrator", "threads"),
+    "solve_tolerance": ("integrator", "solve_tolerance"),
     "relax": ("relax",),
     "seed": ("seed",),
     "sample_every": ("run", "sample_every"),
+    "boundary": ("boundary",),
+    "stages": ("stages",),
+    "box_inertia": ("box_inertia",),
 }
 
 
@@ -124,7 +159,8 @@ def make_config(config: Union[None, str, os.PathLike, Config] = None, **keywords
     """A complete, validated run file: the default, updated by ``config``
     (a dict, RON text or the path of a RON file) and then by the keywords
     (``n``, ``phi``, ``aspect``, ``potential``, ``damping``, ``shear_rate``,
-    ``dt``, ``scheme``, ``threads``, ``relax``, ``seed``, ``sample_every``)."""
+    ``dt``, ``scheme``, ``threads``, ``solve_tolerance``, ``relax``, ``seed``,
+    ``sample_every``, ``boundary``, ``stages``, ``box_inertia``)."""
     cfg = default_config()
     if isinstance(config, os.PathLike) or (
         isinstance(config, str) and "\n" not in config and os.path.isfile(config)
@@ -184,6 +220,15 @@ def _to_json(value: Any) -> Any:
     if isinstance(value, np.generic):
         return value.item()
     return value
+
+
+def _frame(cols: Dict[str, np.ndarray]):
+    """Columns as a pandas DataFrame, or the dict itself without pandas."""
+    try:
+        import pandas as pd
+    except ImportError:
+        return cols
+    return pd.DataFrame(cols)
 
 
 class _Progress:
@@ -255,12 +300,16 @@ class Simulation:
         return None if info is None else {"steps": info[0], "max_force": info[1]}
 
     def run(self, strain: Optional[float] = None, *, steps: Optional[int] = None,
-            progress: Optional[bool] = None) -> None:
+            progress: Optional[bool] = None, on_samples=None) -> None:
         """Shears by ``strain`` (rounded to whole steps) or ``steps`` steps.
 
         The interpreter lock is released while the engine works. Ctrl-C
         raises ``KeyboardInterrupt`` after the current chunk of steps; the
-        state is then intact, and ``run`` continues it to the same bits."""
+        state is then intact, and ``run`` continues it to the same bits.
+
+        ``on_samples(sim, rows)``, if given, is called after every chunk with
+        the samples of that chunk (a DataFrame, or a dict of arrays without
+        pandas): a Python observer that costs nothing per step."""
         if (strain is None) == (steps is None):
             raise ConfigError(f"strain = {strain!r}, steps = {steps!r}: give exactly one")
         if steps is not None:
@@ -279,9 +328,12 @@ class Simulation:
             done = 0
             while done < total:
                 k = min(chunk, total - done)
-                self._engine.advance(k)
+                new = self._engine.advance(k)
                 done += k
                 bar.update(k)
+                if on_samples is not None and new > 0:
+                    cols = {name: col[-new:] for name, col in self._engine.columns()}
+                    on_samples(self, _frame(cols))
         finally:
             bar.close()
 
@@ -298,12 +350,7 @@ class Simulation:
     def timeseries(self):
         """The samples as a pandas DataFrame (columns of ``timeseries.csv``),
         or a dict of numpy arrays when pandas is not installed."""
-        cols = dict(self._engine.columns())
-        try:
-            import pandas as pd
-        except ImportError:
-            return cols
-        return pd.DataFrame(cols)
+        return _frame(dict(self._engine.columns()))
 
     def timeseries_csv(self) -> str:
         """The samples as the text of ``timeseries.csv``."""

@@ -235,3 +235,24 @@ def test_a_campaign_from_python_gives_the_table_of_rheodisk_sweep(tmp_path):
         rheodisk.sweep("no-such-preset", tmp_path / "x", progress=False)
     with pytest.raises(rheodisk.ConfigError):
         rheodisk.sweep(TINY_CAMPAIGN, tmp_path / "y", jobs=0, progress=False)
+
+
+def test_observers_get_every_sample_once_and_builder_values_reach_the_run_file():
+    sim = rheodisk.Simulation(
+        short_config(n=128),
+        damping=rheodisk.OverlapDamping(b=1.0),
+        boundary=rheodisk.LeesEdwards(),
+        progress=False,
+    )
+    assert sim.config["damping"] == {"Overlap": {"b": 1.0}}
+    seen = []
+    sim.CHUNK_ATOM_STEPS = 128 * 50  # several chunks
+    sim.run(steps=1000, on_samples=lambda s, rows: seen.append(np.asarray(rows["strain"])))
+    assert len(seen) > 1
+    got = np.concatenate(seen)
+    assert np.array_equal(got, np.asarray(sim.timeseries()["strain"]))
+    walls = rheodisk.make_config(boundary=rheodisk.Walls(thickness=3.0),
+                                 stages=[{"drive": {"Rate": 1e-3}, "strain": 1.0}])
+    assert walls["boundary"] == {"Walls": {"thickness": 3.0, "mass": None}}
+    with pytest.raises(rheodisk.ConfigError):
+        rheodisk.make_config(boundary=rheodisk.Walls(thickness=3.0))  # walls need stages
