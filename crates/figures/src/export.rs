@@ -131,15 +131,15 @@ fn number(v: f64) -> String {
     }
 }
 
-/// The CSV text of `plot`.
-pub fn csv(plot: &Plot) -> String {
-    let mut s = String::from("series,kind,x,y,yerr\n");
+/// Appends the rows of `plot` to `s`, each after `prefix` (`""`, or the
+/// panel's `"k,"`).
+fn push_rows(s: &mut String, prefix: &str, plot: &Plot) {
     for e in elements(plot) {
         let name = csv_field(&e.series);
         for &(x, y, err) in &e.points {
             let _ = writeln!(
                 s,
-                "{name},{},{},{},{}",
+                "{prefix}{name},{},{},{},{}",
                 e.kind,
                 number(x),
                 number(y),
@@ -147,6 +147,12 @@ pub fn csv(plot: &Plot) -> String {
             );
         }
     }
+}
+
+/// The CSV text of `plot`.
+pub fn csv(plot: &Plot) -> String {
+    let mut s = String::from("series,kind,x,y,yerr\n");
+    push_rows(&mut s, "", plot);
     s
 }
 
@@ -331,19 +337,7 @@ if __name__ == "__main__":
 pub fn csv_panels(panels: &[Plot]) -> String {
     let mut s = String::from("panel,series,kind,x,y,yerr\n");
     for (k, plot) in panels.iter().enumerate() {
-        for e in elements(plot) {
-            let name = csv_field(&e.series);
-            for &(x, y, err) in &e.points {
-                let _ = writeln!(
-                    s,
-                    "{k},{name},{},{},{},{}",
-                    e.kind,
-                    number(x),
-                    number(y),
-                    number(err)
-                );
-            }
-        }
+        push_rows(&mut s, &format!("{k},"), plot);
     }
     s
 }

@@ -16,6 +16,8 @@
 //!
 //! Noise: 2 % on `sigma` (its error), 0.005 on `z` (its error).
 
+mod common;
+use common::Noise;
 use rheodisk_campaign::{StatePoint, TableRow};
 use rheodisk_figures::analyse;
 use serde_json::Value;
@@ -26,23 +28,6 @@ const A: f64 = 0.05;
 const ZETA_0: f64 = 3.78;
 const C_A: f64 = 0.5;
 const DRAWS: u64 = 60;
-
-/// splitmix64 and Box-Muller.
-struct Noise(u64);
-
-impl Noise {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn gauss(&mut self) -> f64 {
-        let (a, b) = (self.uniform().max(1e-300), self.uniform());
-        (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
-    }
-}
 
 fn row(phi: f64, u: f64, gammadot: f64, sigma: f64, z: f64) -> TableRow {
     let p = StatePoint {

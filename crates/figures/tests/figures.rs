@@ -14,6 +14,8 @@
 //! gammadot c_a / u` with `c_a = 2e-3` (`z_0 - 20 gammadot` for `u = 0`);
 //! 3 % Gaussian noise on `sigma` (and as its error), 0.005 on `z`.
 
+mod common;
+use common::Noise;
 use rheo_models::curve::CurveModel;
 use rheo_models::models::Fluidity;
 use rheodisk_campaign::{StatePoint, TableRow, table};
@@ -22,23 +24,6 @@ use std::path::{Path, PathBuf};
 
 const PHI_J: f64 = 0.843;
 const C_A: f64 = 2e-3;
-
-/// splitmix64 and Box-Muller: seeded Gaussian noise without dependencies.
-struct Noise(u64);
-
-impl Noise {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn gauss(&mut self) -> f64 {
-        let (a, b) = (self.uniform().max(1e-300), self.uniform());
-        (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
-    }
-}
 
 fn fixture_rows() -> Vec<TableRow> {
     let mut noise = Noise(20140505);
