@@ -243,6 +243,19 @@ pub enum BoundaryError {
     },
 }
 
+/// `value` of a shear drive's parameter `what`, checked finite and > 0.
+fn positive_drive(what: &'static str, value: f64) -> Result<(), BoundaryError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(BoundaryError::BadShearDrive {
+            what,
+            value,
+            allowed: "finite and > 0",
+        })
+    }
+}
+
 fn check_lengths(lx: f64, ly: f64) -> Result<(), BoundaryError> {
     for (axis, value) in [("lx", lx), ("ly", ly)] {
         if !(value.is_finite() && value > 0.0) {
@@ -429,20 +442,8 @@ impl LeesEdwards {
     /// Oscillation `gamma(t) = gamma_now + amplitude sin(omega t)` from now
     /// on (`t = 0` now): the rate jumps to `amplitude omega`.
     pub fn oscillate(&mut self, amplitude: f64, omega: f64) -> Result<(), BoundaryError> {
-        if !(amplitude.is_finite() && amplitude > 0.0) {
-            return Err(BoundaryError::BadShearDrive {
-                what: "amplitude",
-                value: amplitude,
-                allowed: "finite and > 0",
-            });
-        }
-        if !(omega.is_finite() && omega > 0.0) {
-            return Err(BoundaryError::BadShearDrive {
-                what: "omega",
-                value: omega,
-                allowed: "finite and > 0",
-            });
-        }
+        positive_drive("amplitude", amplitude)?;
+        positive_drive("omega", omega)?;
         self.drive = ShearDrive::Oscillatory {
             amplitude,
             omega,
@@ -463,13 +464,7 @@ impl LeesEdwards {
                 allowed: "finite",
             });
         }
-        if !(inertia.is_finite() && inertia > 0.0) {
-            return Err(BoundaryError::BadShearDrive {
-                what: "inertia",
-                value: inertia,
-                allowed: "finite and > 0",
-            });
-        }
+        positive_drive("inertia", inertia)?;
         self.drive = ShearDrive::Stress { sigma0, inertia };
         Ok(())
     }
