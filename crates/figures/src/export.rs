@@ -372,33 +372,30 @@ pub fn write_panels(
     panels: &[Plot],
     stem: &Path,
 ) -> Result<Vec<PathBuf>, FigureError> {
-    let name = stem
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let csv_path = stem.with_extension("csv");
-    let py_path = stem.with_extension("py");
-    for (path, text) in [
-        (&csv_path, csv_panels(panels)),
-        (&py_path, script_panels(title, panels, &name)),
-    ] {
-        std::fs::write(path, text).map_err(|source| FigureError::Io {
-            path: path.clone(),
-            source,
-        })?;
-    }
-    Ok(vec![csv_path, py_path])
+    write_files(stem, csv_panels(panels), |name| {
+        script_panels(title, panels, name)
+    })
 }
 
 /// Writes `stem.csv` and `stem.py` for `plot`; returns the two files.
 pub fn write(plot: &Plot, stem: &Path) -> Result<Vec<PathBuf>, FigureError> {
+    write_files(stem, csv(plot), |name| script(plot, name))
+}
+
+/// Writes `csv` to `stem.csv` and the script `script(name)` (with `name`
+/// the stem's file name) to `stem.py`.
+fn write_files(
+    stem: &Path,
+    csv: String,
+    script: impl FnOnce(&str) -> String,
+) -> Result<Vec<PathBuf>, FigureError> {
     let name = stem
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     let csv_path = stem.with_extension("csv");
     let py_path = stem.with_extension("py");
-    for (path, text) in [(&csv_path, csv(plot)), (&py_path, script(plot, &name))] {
+    for (path, text) in [(&csv_path, csv), (&py_path, script(&name))] {
         std::fs::write(path, text).map_err(|source| FigureError::Io {
             path: path.clone(),
             source,
