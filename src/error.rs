@@ -31,6 +31,20 @@ pub enum Error {
         /// What is wrong.
         message: String,
     },
+    /// The run was asked to stop (see [`crate::run::start_until`]); its
+    /// checkpoint holds the state at `step`.
+    #[error(
+        "{}: interrupted at step {step} of {total}; the checkpoint holds this state and resuming the folder continues it bit for bit",
+        dir.display()
+    )]
+    Interrupted {
+        /// The run folder.
+        dir: std::path::PathBuf,
+        /// Steps done.
+        step: u64,
+        /// Steps of the whole run.
+        total: u64,
+    },
     /// The builder was not given something it needs.
     #[error("simulation builder: {what} not set")]
     Missing {

@@ -48,6 +48,11 @@ pub use crate::summary::{
 };
 use crate::trajectory::{StartFrom, TrajectoryFile};
 
+/// Atom-steps of one batch of a run (about 0.4 s on one core at the default
+/// scheme): a run checks whether to stop (see [`start_until`]) between
+/// batches.
+pub const BATCH_ATOM_STEPS: f64 = 1e7;
+
 /// Progress of a run, reported after every sample.
 #[derive(Debug, Clone, Copy)]
 pub struct Progress {
@@ -136,17 +141,30 @@ pub fn start(
     dir: &Path,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<RunOutcome, Error> {
+    start_until(config, dir, progress, &mut || false)
+}
+
+/// [`start`] that asks `stop` between batches of steps (about
+/// [`BATCH_ATOM_STEPS`] atom-steps each) whether to stop: when it answers
+/// true, the run writes its checkpoint and returns [`Error::Interrupted`],
+/// and [`resume`] continues it bit for bit.
+pub fn start_until(
+    config: &RunConfig,
+    dir: &Path,
+    progress: &mut dyn FnMut(Progress),
+    stop: &mut dyn FnMut() -> bool,
+) -> Result<RunOutcome, Error> {
     if let Some(from) = &config.start {
         config.validate()?;
         return match crate::trajectory::read_start(from, config.start_frame)? {
             StartFrom::Folder(folder) => {
                 let state = final_state(&folder)?;
-                start_from_state(config, dir, state, progress)
+                start_from_state_until(config, dir, state, progress, stop)
             }
             StartFrom::File { index, frame } => {
                 let resolved = crate::trajectory::resolve_from_frame(config, &frame, index)?;
                 let state = crate::trajectory::state_of_frame(&resolved, &frame)?;
-                start_from_state(&resolved, dir, state, progress)
+                start_from_state_until(&resolved, dir, state, progress, stop)
             }
         };
     }
@@ -158,9 +176,9 @@ pub fn start(
         sim,
         Resumed::default(),
         profile,
-        0.0,
         dir,
         progress,
+        stop,
     )
 }
 
@@ -211,8 +229,19 @@ fn fresh_profile(config: &RunConfig) -> Option<Profile> {
 pub fn start_from_state(
     config: &RunConfig,
     dir: &Path,
+    state: serde_json::Value,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<RunOutcome, Error> {
+    start_from_state_until(config, dir, state, progress, &mut || false)
+}
+
+/// [`start_from_state`] with the `stop` of [`start_until`].
+fn start_from_state_until(
+    config: &RunConfig,
+    dir: &Path,
     mut state: serde_json::Value,
     progress: &mut dyn FnMut(Progress),
+    stop: &mut dyn FnMut() -> bool,
 ) -> Result<RunOutcome, Error> {
     config.validate()?;
     for (key, zero) in [
@@ -241,14 +270,23 @@ pub fn start_from_state(
             ..Resumed::default()
         },
         profile,
-        0.0,
         dir,
         progress,
+        stop,
     )
 }
 
 /// Continues the run in `dir` from its checkpoint.
 pub fn resume(dir: &Path, progress: &mut dyn FnMut(Progress)) -> Result<RunOutcome, Error> {
+    resume_until(dir, progress, &mut || false)
+}
+
+/// [`resume`] with the `stop` of [`start_until`].
+pub fn resume_until(
+    dir: &Path,
+    progress: &mut dyn FnMut(Progress),
+    stop: &mut dyn FnMut() -> bool,
+) -> Result<RunOutcome, Error> {
     let path = dir.join(CHECKPOINT_FILE);
     let mut cp: Checkpoint = serde_json::from_str(&read(&path)?).map_err(|e| Error::Format {
         path: path.clone(),
@@ -274,11 +312,12 @@ pub fn resume(dir: &Path, progress: &mut dyn FnMut(Progress)) -> Result<RunOutco
             profiles_bytes: Some(cp.profiles_bytes),
             counters_before: cp.counters_before,
             trajectory_frames: Some(cp.trajectory_frames),
+            wall_seconds: cp.wall_seconds,
         },
         cp.profile,
-        cp.wall_seconds,
         dir,
         progress,
+        stop,
     )
 }
 
@@ -368,6 +407,8 @@ struct Resumed {
     counters_before: StepInfo,
     /// Frames the trajectory had at the checkpoint (`None`: a fresh file).
     trajectory_frames: Option<u64>,
+    /// Wall seconds of the earlier segments.
+    wall_seconds: f64,
 }
 
 /// Sets the drive of the box to `drive` (a stage's; a no-op when it has it
@@ -478,9 +519,9 @@ fn execute(
     mut sim: Simulation,
     resumed: Resumed,
     mut profile: Option<Profile>,
-    wall_before: f64,
     dir: &Path,
     progress: &mut dyn FnMut(Progress),
+    stop: &mut dyn FnMut() -> bool,
 ) -> Result<RunOutcome, Error> {
     let clock = Instant::now();
     let Resumed {
@@ -490,6 +531,7 @@ fn execute(
         profiles_bytes,
         counters_before,
         trajectory_frames,
+        wall_seconds: wall_before,
     } = resumed;
     // Work counters over the whole run, earlier segments included.
     let counters = |sim: &Simulation| {
@@ -572,6 +614,13 @@ fn execute(
             timeseries_csv_with(samples, walls, stages).as_bytes(),
         )
     };
+    let checkpoint_steps = per_sample * samples_per_checkpoint;
+    // Steps of one batch: whole samples, about BATCH_ATOM_STEPS atom-steps.
+    let batch_steps = per_sample
+        * (BATCH_ATOM_STEPS / (per_sample as f64 * sim.dynamics().particles().len() as f64))
+            .floor()
+            .max(1.0) as u64;
+    let mut since_save = 0;
     while sim.dynamics().steps() < total {
         let now = sim.dynamics().steps();
         let stage = schedule
@@ -580,7 +629,11 @@ fn execute(
             .copied()
             .expect("a step inside the schedule");
         apply_drive(&config, &mut sim, stage.drive)?;
-        let chunk = (per_sample * samples_per_checkpoint).min(stage.end - now);
+        // Checkpoints come every `checkpoint_steps` and at each stage's end,
+        // as whole batches or less (the steps do not depend on the batches).
+        let chunk = (checkpoint_steps - since_save)
+            .min(stage.end - now)
+            .min(batch_steps);
         let transient = config.run.transient;
         let mut rows = String::new();
         let mut written: Result<(), Error> = Ok(());
@@ -637,15 +690,28 @@ fn execute(
         if let Some(w) = sim.dynamics().snapshot().walls {
             check_confined(sim.dynamics().particles(), &w)?;
         }
-        save(
-            &sim,
-            &samples,
-            &sample_stages,
-            &profile,
-            profiles_len,
-            trajectory.as_ref().map_or(0, |t| t.0.frames()),
-            wall_before + clock.elapsed().as_secs_f64(),
-        )?;
+        since_save += chunk;
+        let steps = sim.dynamics().steps();
+        let stopping = steps < total && stop();
+        if since_save == checkpoint_steps || steps == stage.end || stopping {
+            save(
+                &sim,
+                &samples,
+                &sample_stages,
+                &profile,
+                profiles_len,
+                trajectory.as_ref().map_or(0, |t| t.0.frames()),
+                wall_before + clock.elapsed().as_secs_f64(),
+            )?;
+            since_save = 0;
+        }
+        if stopping {
+            return Err(Error::Interrupted {
+                dir: dir.to_owned(),
+                step: steps,
+                total,
+            });
+        }
     }
     let wall = wall_before + clock.elapsed().as_secs_f64();
     let steps = sim.dynamics().steps();

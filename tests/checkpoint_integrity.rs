@@ -169,3 +169,42 @@ fn a_finished_run_extended_gives_the_longer_run() {
     // The extended folder resumes as any other.
     run::resume(&a.0, &mut |_| {}).unwrap();
 }
+
+/// A run asked to stop writes its checkpoint where it stopped and says so;
+/// resuming it gives the bits of the run that was never stopped.
+#[test]
+fn a_run_asked_to_stop_resumes_to_the_same_bits() {
+    let cfg = config(256, 5);
+    let (full, stopped) = (
+        TempDir::new("integrity", "stop-full"),
+        TempDir::new("integrity", "stop-part"),
+    );
+    run::start(&cfg, &full.0, &mut |_| {}).unwrap();
+    let mut asked = 0;
+    let err = run::start_until(&cfg, &stopped.0, &mut |_| {}, &mut || {
+        asked += 1;
+        asked == 2
+    })
+    .unwrap_err();
+    // Strain 2 at gammadot 1e-2 and dt 0.2 is 1000 steps, checkpoints
+    // every 250: the second batch ends at step 500.
+    match err {
+        rheodisk::Error::Interrupted { step, total, .. } => {
+            assert_eq!((step, total), (500, 1000));
+        }
+        other => panic!("expected an interruption, got {other}"),
+    }
+    assert!(!stopped.0.join(run::SUMMARY_FILE).exists());
+    let series = std::fs::read_to_string(stopped.0.join(run::TIMESERIES_FILE)).unwrap();
+    assert_eq!(
+        series.lines().count(),
+        1 + 100,
+        "the samples up to step 500"
+    );
+    run::resume_until(&stopped.0, &mut |_| {}, &mut || false).unwrap();
+    assert_eq!(
+        std::fs::read(stopped.0.join(run::TIMESERIES_FILE)).unwrap(),
+        std::fs::read(full.0.join(run::TIMESERIES_FILE)).unwrap(),
+        "the resumed run gives other bits"
+    );
+}

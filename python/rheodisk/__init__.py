@@ -398,14 +398,19 @@ class Simulation:
 def run_file(config: Union[str, os.PathLike, Config], out: Union[str, os.PathLike]) -> Dict[str, Any]:
     """Runs a run file (path, RON text or dict) into the folder ``out``, as
     ``rheodisk run FILE --out OUT`` (checkpoints, ``summary.json``,
-    ``timeseries.csv``); returns the summary."""
+    ``timeseries.csv``); returns the summary.
+
+    Ctrl-C raises ``KeyboardInterrupt`` at the end of the current batch of
+    steps (about 1e7 atom-steps), after the checkpoint is written:
+    ``resume(out)`` then continues the run bit for bit."""
     cfg = make_config(config)
     return json.loads(_rheodisk.run_folder(json.dumps(cfg), os.fspath(out)))
 
 
 def resume(folder: Union[str, os.PathLike]) -> Dict[str, Any]:
     """Continues the run in ``folder`` from its checkpoint, as ``rheodisk run
-    --resume``; returns the summary."""
+    --resume``; returns the summary. Ctrl-C stops it as it stops
+    ``run_file``, and it can be resumed again."""
     return json.loads(_rheodisk.resume_folder(os.fspath(folder)))
 
 

@@ -37,6 +37,7 @@ fn py_err(e: Error) -> PyErr {
         Error::Config(_) | Error::Potential(_) | Error::Boundary(_) => {
             ConfigError::new_err(e.to_string())
         }
+        Error::Interrupted { .. } => pyo3::exceptions::PyKeyboardInterrupt::new_err(e.to_string()),
         _ => RunError::new_err(e.to_string()),
     }
 }
@@ -314,13 +315,20 @@ fn json_to_ron(config_json: &str) -> PyResult<String> {
     Ok(parse_config(config_json)?.to_ron())
 }
 
+/// Whether Ctrl-C (or another signal with a Python handler that raises)
+/// is pending: asked by the runs of [`run_folder`] and [`resume_folder`]
+/// between batches of steps.
+fn interrupt_pending() -> bool {
+    Python::attach(|py| py.check_signals().is_err())
+}
+
 /// Runs the run file `config_json` into the folder `out` as `rheodisk run`
 /// does (checkpoints, `summary.json`); returns the summary as JSON.
 #[pyfunction]
 fn run_folder(py: Python<'_>, config_json: &str, out: PathBuf) -> PyResult<String> {
     let config = parse_config(config_json)?;
     let outcome = py
-        .detach(|| rheodisk::run::start(&config, &out, &mut |_| {}))
+        .detach(|| rheodisk::run::start_until(&config, &out, &mut |_| {}, &mut interrupt_pending))
         .map_err(py_err)?;
     Ok(serde_json::to_string(&outcome.summary).expect("a summary serialises"))
 }
@@ -330,7 +338,7 @@ fn run_folder(py: Python<'_>, config_json: &str, out: PathBuf) -> PyResult<Strin
 #[pyfunction]
 fn resume_folder(py: Python<'_>, dir: PathBuf) -> PyResult<String> {
     let outcome = py
-        .detach(|| rheodisk::run::resume(&dir, &mut |_| {}))
+        .detach(|| rheodisk::run::resume_until(&dir, &mut |_| {}, &mut interrupt_pending))
         .map_err(py_err)?;
     Ok(serde_json::to_string(&outcome.summary).expect("a summary serialises"))
 }

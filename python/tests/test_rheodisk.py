@@ -97,6 +97,27 @@ def test_ctrl_c_stops_between_chunks_and_the_run_resumes_to_the_same_bits():
     assert np.array_equal(sim.positions, ref.positions)
 
 
+def test_ctrl_c_stops_run_file_at_a_checkpoint_and_resume_gives_the_same_bits(tmp_path):
+    # 25 000 steps at N = 1000 (5000 samples), a checkpoint every 1250 steps.
+    cfg = rheodisk.make_config(
+        {"run": {"strain": 5.0, "transient": 1.0, "checkpoint_every": 0.25}}
+    )
+    rheodisk.run_file(cfg, tmp_path / "whole")
+    timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    with pytest.raises(KeyboardInterrupt, match="interrupted at step"):
+        rheodisk.run_file(cfg, tmp_path / "part")
+    timer.cancel()
+    part = tmp_path / "part"
+    assert not (part / "summary.json").exists()
+    done = len((part / "timeseries.csv").read_text().splitlines()) - 1
+    assert 0 < done < 5000
+    summary = rheodisk.resume(part)
+    assert summary["steps"] == 25_000
+    whole = tmp_path / "whole"
+    assert (part / "timeseries.csv").read_text() == (whole / "timeseries.csv").read_text()
+
+
 def test_arrays_are_the_disks_in_their_initial_order():
     sim = rheodisk.Simulation(short_config(n=400), progress=False)
     sim.run(steps=200)
