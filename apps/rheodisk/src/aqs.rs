@@ -139,7 +139,7 @@ impl QuasistaticArgs {
 }
 
 /// The random packing of the options in its Lees-Edwards box at strain 0.
-fn packing(f: &QuasistaticFile) -> Result<(Particles, LeesEdwards)> {
+pub(crate) fn packing(f: &QuasistaticFile) -> Result<(Particles, LeesEdwards)> {
     let run = RunConfig {
         system: f.system,
         seed: f.seed,

@@ -11,6 +11,7 @@ mod aqs;
 mod bench;
 mod figures;
 mod fit;
+mod moduli;
 mod picture;
 mod sweep;
 
@@ -68,6 +69,8 @@ enum Command {
     Aqs(aqs::QuasistaticArgs),
     /// Minimise a packing, then its Hessian: moduli, lowest modes, density of states.
     Modes(aqs::QuasistaticArgs),
+    /// The linear shear modulus from the Hessian over phi, u and seeds, against dz = z - 4 (CSV, JSON, figure).
+    Moduli(moduli::ModuliArgs),
 }
 
 /// Runs the command; a failure prints as `error: ...` with its causes, one
@@ -167,6 +170,7 @@ fn run_command(command: Command) -> Result<()> {
         Command::Export(args) => picture::export(&args)?,
         Command::Aqs(args) => aqs::run_aqs(&args)?,
         Command::Modes(args) => aqs::run_modes(&args)?,
+        Command::Moduli(args) => moduli::run_moduli(&args)?,
     }
     Ok(())
 }
