@@ -8,6 +8,7 @@ use rheodisk::run::{self, Progress, RunOutcome};
 use std::path::{Path, PathBuf};
 
 mod aqs;
+mod aqs_flow;
 mod bench;
 mod figures;
 mod fit;
@@ -67,6 +68,8 @@ enum Command {
     Export(picture::ExportArgs),
     /// Athermal quasi-static shear: stress-strain curve, plastic events, AQS yield stress.
     Aqs(aqs::QuasistaticArgs),
+    /// The AQS yield stress of aqs folders beside a campaign table's flow curves at the same phi and u (CSV, figure).
+    AqsFlow(aqs_flow::AqsFlowArgs),
     /// Minimise a packing, then its Hessian: moduli, lowest modes, density of states.
     Modes(aqs::QuasistaticArgs),
     /// The linear shear modulus from the Hessian over phi, u and seeds, against dz = z - 4 (CSV, JSON, figure).
@@ -170,6 +173,7 @@ fn run_command(command: Command) -> Result<()> {
         Command::Export(args) => picture::export(&args)?,
         Command::Aqs(args) => aqs::run_aqs(&args)?,
         Command::Modes(args) => aqs::run_modes(&args)?,
+        Command::AqsFlow(args) => aqs_flow::run_aqs_flow(&args)?,
         Command::Moduli(args) => moduli::run_moduli(&args)?,
     }
     Ok(())
