@@ -2,6 +2,7 @@
 //! beside the flow curves of a campaign table at the same `(phi, u)`: the
 //! quasi-static limit `gammadot -> 0` against the lowest rates measured.
 
+use crate::moduli::file_names;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use rheodisk_campaign::TableRow;
@@ -261,15 +262,7 @@ fn write_outputs(out: &Path, comparisons: &[Comparison], rows: &[TableRow]) -> R
             c.deviation
         );
     }
-    println!(
-        "results in {} ({})",
-        out.display(),
-        files
-            .iter()
-            .filter_map(|f| f.file_name().map(|n| n.to_string_lossy().into_owned()))
-            .collect::<Vec<_>>()
-            .join(", ")
-    );
+    println!("results in {} ({})", out.display(), file_names(&files));
     Ok(())
 }
 

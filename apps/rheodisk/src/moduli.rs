@@ -285,11 +285,7 @@ fn write_outputs(
         points.len(),
         skipped.len(),
         out.display(),
-        files
-            .iter()
-            .filter_map(|f| f.file_name().map(|n| n.to_string_lossy().into_owned()))
-            .collect::<Vec<_>>()
-            .join(", ")
+        file_names(&files)
     );
     Ok(())
 }
@@ -347,6 +343,15 @@ fn figure(args: &ModuliArgs, points: &[Point], fits: &[PowerLaw]) -> Plot {
         });
     }
     plot
+}
+
+/// The file names of `files`, comma-separated.
+pub(crate) fn file_names(files: &[PathBuf]) -> String {
+    files
+        .iter()
+        .filter_map(|f| f.file_name().map(|n| n.to_string_lossy().into_owned()))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 fn dz_range(points: &[Point], u: Option<f64>) -> (f64, f64) {
