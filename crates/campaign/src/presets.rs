@@ -8,6 +8,7 @@ use crate::spec::Campaign;
 pub const PRESETS: &[(&str, &str)] = &[
     ("paper-quick", include_str!("../presets/paper-quick.ron")),
     ("paper-full", include_str!("../presets/paper-full.ron")),
+    ("paper-fig1a", include_str!("../presets/paper-fig1a.ron")),
     (
         "paper-validate",
         include_str!("../presets/paper-validate.ron"),
