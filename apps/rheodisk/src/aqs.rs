@@ -8,7 +8,10 @@ use rheodisk::potential::PotentialSpec;
 use rheodisk::{HarmonicAttractive, Hertzian, LeesEdwards, PairPotential, Particles, RunConfig};
 use rheodisk_quasistatic::aqs::{self, AqsOutcome, AqsParams};
 use rheodisk_quasistatic::minimise::minimise;
-use rheodisk_quasistatic::{Hessian, Landscape, MinimiseParams, Modes, Moduli};
+use rheodisk_quasistatic::{Hessian, Landscape, LowModes, MinimiseParams, Modes, Moduli};
+
+/// Lowest modes listed in `rheodisk modes`'s summary.
+const LOWEST: usize = 10;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -320,7 +323,9 @@ struct ModesSummary<'a> {
     cholesky_error: Option<String>,
     spectral_moduli: Option<Moduli>,
     lowest_eigenvalues: Vec<f64>,
+    lowest_participation: Vec<f64>,
     dense_skipped: Option<String>,
+    seconds_lanczos: Option<f64>,
     seconds_minimise: f64,
     seconds_assemble: f64,
     seconds_cholesky_solve: f64,
@@ -368,10 +373,16 @@ fn modes_with<P: PairPotential>(f: &QuasistaticFile, pot: &P, out: &Path) -> Res
         seconds_dense = Some(t.elapsed().as_secs_f64());
     } else {
         dense_skipped = Some(format!(
-            "{} degrees of freedom exceed the dense limit {}",
+            "{} degrees of freedom exceed the dense limit {}: the lowest {LOWEST} modes by sparse Lanczos instead",
             2 * net.mobile,
             rheodisk_quasistatic::hessian::DENSE_LIMIT
         ));
+    }
+    let (mut low, mut seconds_lanczos) = (None, None);
+    if modes.is_none() && chol.is_ok() {
+        let t = Instant::now();
+        low = Some(LowModes::lanczos(&h, LOWEST)?);
+        seconds_lanczos = Some(t.elapsed().as_secs_f64());
     }
     let summary = ModesSummary {
         n: f.system.n,
@@ -384,10 +395,17 @@ fn modes_with<P: PairPotential>(f: &QuasistaticFile, pot: &P, out: &Path) -> Res
         dz: net.z - 4.0,
         cholesky_error: chol.as_ref().err().map(|e| e.to_string()),
         spectral_moduli: modes.as_ref().map(|m| m.moduli),
-        lowest_eigenvalues: modes
-            .as_ref()
-            .map(|m| m.eigenvalues.iter().take(10).copied().collect())
-            .unwrap_or_default(),
+        lowest_eigenvalues: match (&modes, &low) {
+            (Some(m), _) => m.eigenvalues.iter().take(LOWEST).copied().collect(),
+            (None, Some(l)) => l.eigenvalues.clone(),
+            (None, None) => Vec::new(),
+        },
+        lowest_participation: match (&modes, &low) {
+            (Some(m), _) => m.participation.iter().take(LOWEST).copied().collect(),
+            (None, Some(l)) => l.participation.clone(),
+            (None, None) => Vec::new(),
+        },
+        seconds_lanczos,
         dense_skipped,
         seconds_minimise,
         seconds_assemble,
@@ -451,6 +469,14 @@ fn modes_with<P: PairPotential>(f: &QuasistaticFile, pot: &P, out: &Path) -> Res
             out.join("dos.svg"),
             line_svg(&title, "omega", "D(omega)", &dos, &[], None),
         )?;
+    }
+    if let (Some(l), Some(secs)) = (&low, seconds_lanczos) {
+        println!(
+            "lowest eigenvalues by Lanczos {:?} ({} vectors, {:.2} s)",
+            &l.eigenvalues[..l.eigenvalues.len().min(4)],
+            l.iterations,
+            secs
+        );
     }
     println!("results in {}", out.display());
     Ok(())

@@ -265,7 +265,7 @@ impl Hessian {
 
     /// Triplets of the Hessian on the network's coordinates, without the
     /// coordinates below `skip` (a pinned disk removes the translations).
-    fn triplets(&self, net: &Network, skip: usize) -> Vec<Triplet<usize, usize, f64>> {
+    pub(crate) fn triplets(&self, net: &Network, skip: usize) -> Vec<Triplet<usize, usize, f64>> {
         let mut t = Vec::with_capacity(16 * self.pairs.len());
         for (a, b, p) in self.network_pairs(net) {
             let block = [[p.k[0], p.k[2]], [p.k[2], p.k[1]]];

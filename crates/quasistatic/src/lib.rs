@@ -42,11 +42,13 @@
 pub mod aqs;
 mod error;
 pub mod hessian;
+pub mod lanczos;
 mod landscape;
 pub mod minimise;
 
 pub use aqs::{AqsOutcome, AqsParams, AqsPoint, PlasticEvent};
 pub use error::QuasistaticError;
 pub use hessian::{Hessian, Modes, Moduli, Network};
+pub use lanczos::LowModes;
 pub use landscape::{ForceEval, Landscape};
 pub use minimise::{Method, MinimiseInfo, MinimiseParams};

@@ -524,3 +524,52 @@ fn rattlers_are_removed_and_the_density_of_states_is_normalised() {
     let m = h.moduli().unwrap();
     assert_eq!(m.rattlers, net.rattlers);
 }
+
+/// The sparse shift-invert Lanczos finds the lowest modes of the dense
+/// eigen-decomposition (the oracle): the same eigenvalues to 1e-9 and the
+/// same participation ratios, at u = 0 and in an attractive packing; bad
+/// mode counts are refused.
+#[test]
+fn lanczos_gives_the_lowest_modes_of_the_dense_decomposition() {
+    use rheodisk_quasistatic::LowModes;
+    for (u, phi, seed) in [(0.0, 0.88, 7), (2e-3, 0.86, 8)] {
+        let pot = HarmonicAttractive::new(u).unwrap();
+        let (p, b) = minimised(200, phi, seed, &pot);
+        let h = Hessian::at_minimum(&p, &b, &pot, 1e-12).unwrap();
+        let dense = Modes::dense(&h).unwrap();
+        let k = 8;
+        let low = LowModes::lanczos(&h, k).unwrap();
+        assert_eq!(low.eigenvalues.len(), k);
+        for i in 0..k {
+            let (a, e) = (low.eigenvalues[i], dense.eigenvalues[i]);
+            assert!(
+                (a - e).abs() <= 1e-9 * e.abs().max(1e-6),
+                "u {u}: mode {i}: Lanczos {a} against dense {e}"
+            );
+            // Close eigenvalues mix their vectors: compare participation
+            // only for well separated modes.
+            let gap = (dense.eigenvalues[i + 1] - e).min(if i > 0 {
+                e - dense.eigenvalues[i - 1]
+            } else {
+                f64::INFINITY
+            });
+            if gap > 1e-3 * e {
+                let (pa, pe) = (low.participation[i], dense.participation[i]);
+                assert!(
+                    (pa - pe).abs() < 1e-6,
+                    "u {u}: mode {i}: participation {pa} against {pe}"
+                );
+            }
+        }
+        assert!(low.residuals.iter().all(|&r| r < 1e-10));
+        let dof = 2 * h.network().mobile;
+        assert!(matches!(
+            LowModes::lanczos(&h, 0),
+            Err(QuasistaticError::OutOfRange {
+                field: "modes.lowest",
+                ..
+            })
+        ));
+        assert!(LowModes::lanczos(&h, dof - 1).is_err());
+    }
+}
