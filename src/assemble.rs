@@ -38,6 +38,7 @@ impl RunConfig {
             .active_skin(self.integrator.active_skin)
             .solve_tolerance(self.integrator.solve_tolerance)
             .threads(self.integrator.threads)
+            .thermostat(self.thermostat.runtime(self.seed))
             .mass(self.system.mass)
             .sample_every_steps(self.steps_per_sample());
         match (self.boundary, state) {

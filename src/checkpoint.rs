@@ -43,6 +43,10 @@ pub struct Checkpoint {
     /// resumed run cuts the file back to them.
     #[serde(default)]
     pub trajectory_frames: u64,
+    /// With a thermostat: the kinetic and configurational temperature of
+    /// each sample (empty without one).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub temperatures: Vec<[f64; 2]>,
 }
 
 /// FNV-1a (64 bit) of the state's JSON text, as hex: tells a checkpoint

@@ -21,6 +21,10 @@ pub struct RunConfig {
     pub potential: PotentialSpec,
     /// The pair damping.
     pub damping: DampingSpec,
+    /// A thermostat (`None`, the default, leaves the run athermal and out of
+    /// the resolved file; see [`crate::thermostat::ThermostatSpec`]).
+    #[serde(skip_serializing_if = "crate::thermostat::ThermostatSpec::is_none")]
+    pub thermostat: crate::thermostat::ThermostatSpec,
     /// Imposed shear rate `gammadot >= 0` (1/time); Lees-Edwards boundaries.
     pub shear_rate: f64,
     /// Time stepping.
@@ -146,6 +150,7 @@ impl Default for RunConfig {
             system: SystemSpec::default(),
             potential: PotentialSpec::default(),
             damping: DampingSpec::default(),
+            thermostat: crate::thermostat::ThermostatSpec::None,
             shear_rate: 1e-3,
             integrator: IntegratorSpec::default(),
             relax: Some(FireParams {
@@ -587,6 +592,7 @@ impl RunConfig {
         if let Some(t) = &r.trajectory {
             t.validate(r.sample_every)?;
         }
+        self.thermostat.validate(self)?;
         self.validate_protocol()?;
         self.validate_resources()?;
         if let Some(f) = &self.relax {

@@ -29,6 +29,7 @@ pub mod protocol;
 pub mod run;
 mod simulation;
 mod summary;
+pub mod thermostat;
 pub mod trajectory;
 pub mod walls;
 

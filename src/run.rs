@@ -38,6 +38,18 @@ pub const PROFILE_FILE: &str = "profile.csv";
 pub const PROFILES_FILE: &str = "profiles.csv";
 /// Moduli per cycle of the oscillatory stages.
 pub const OSCILLATION_FILE: &str = "oscillation.csv";
+/// With a thermostat: the kinetic and configurational temperature of every
+/// sample (`strain,time,t_kin,t_conf`).
+pub const TEMPERATURE_FILE: &str = "temperature.csv";
+
+/// The temperatures of the samples as CSV text ([`TEMPERATURE_FILE`]).
+pub fn temperature_csv(samples: &[Sample], temperatures: &[[f64; 2]]) -> String {
+    let mut out = String::from("strain,time,t_kin,t_conf\n");
+    for (s, [kin, conf]) in samples.iter().zip(temperatures) {
+        out.push_str(&format!("{:e},{:e},{kin:e},{conf:e}\n", s.strain, s.time));
+    }
+    out
+}
 
 pub use crate::checkpoint::{Checkpoint, PERFORMANCE_FIELDS, state_checksum};
 use crate::checkpoint::{verify_checkpoint, verify_checkpoint_allowing};
@@ -274,6 +286,7 @@ pub fn resume(dir: &Path, progress: &mut dyn FnMut(Progress)) -> Result<RunOutco
             profiles_bytes: Some(cp.profiles_bytes),
             counters_before: cp.counters_before,
             trajectory_frames: Some(cp.trajectory_frames),
+            temperatures: cp.temperatures,
         },
         cp.profile,
         cp.wall_seconds,
@@ -368,6 +381,8 @@ struct Resumed {
     counters_before: StepInfo,
     /// Frames the trajectory had at the checkpoint (`None`: a fresh file).
     trajectory_frames: Option<u64>,
+    /// The samples' temperatures (with a thermostat).
+    temperatures: Vec<[f64; 2]>,
 }
 
 /// Sets the drive of the box to `drive` (a stage's; a no-op when it has it
@@ -490,7 +505,9 @@ fn execute(
         profiles_bytes,
         counters_before,
         trajectory_frames,
+        mut temperatures,
     } = resumed;
+    let thermal = !config.thermostat.is_none();
     // Work counters over the whole run, earlier segments included.
     let counters = |sim: &Simulation| {
         let now = sim.dynamics().info();
@@ -540,6 +557,7 @@ fn execute(
     let blocks = config.run.blocks;
     let save = |sim: &Simulation,
                 samples: &[Sample],
+                temperatures: &[[f64; 2]],
                 stages: &[u32],
                 profile: &Option<Profile>,
                 profiles_len: u64,
@@ -562,7 +580,14 @@ fn execute(
             sample_stages: stages.to_vec(),
             profiles_bytes: profiles_len,
             trajectory_frames,
+            temperatures: temperatures.to_vec(),
         };
+        if thermal {
+            write_atomic(
+                &dir.join(TEMPERATURE_FILE),
+                temperature_csv(samples, temperatures).as_bytes(),
+            )?;
+        }
         write_atomic(
             &dir.join(CHECKPOINT_FILE),
             serde_json::to_string(&cp).expect("serialises").as_bytes(),
@@ -595,6 +620,9 @@ fn execute(
             let mut sample = Sample::from_snapshot(s);
             sample.strain -= strain_origin;
             samples.push(sample);
+            if thermal && let Some(t) = s.pairs.temperatures() {
+                temperatures.push([t.kinetic, t.configurational]);
+            }
             if staged {
                 sample_stages.push(stage.index as u32);
             }
@@ -640,6 +668,7 @@ fn execute(
         save(
             &sim,
             &samples,
+            &temperatures,
             &sample_stages,
             &profile,
             profiles_len,
@@ -680,6 +709,10 @@ fn execute(
         write_atomic(&dir.join(OSCILLATION_FILE), csv.as_bytes())?;
     }
     summary.band = profile.as_ref().and_then(|p| p.band(blocks));
+    if thermal {
+        summary.temperature =
+            crate::summary::temperature_summary(&config, &samples, &temperatures, window_start);
+    }
     write_atomic(
         &dir.join(SUMMARY_FILE),
         serde_json::to_string_pretty(&summary)

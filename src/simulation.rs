@@ -2,6 +2,7 @@
 
 use crate::{Error, Packing};
 use rheodisk_boundary::{Boundary, BoundaryError, LeesEdwards, Periodic, Walls};
+use rheodisk_integrate::Thermostat;
 use rheodisk_integrate::fire::{self, FireInfo, FireParams};
 use rheodisk_integrate::{
     IntegrateError, Integrator, OverlapDamping, PairDamping, Particles, Scheme, State, StepInfo,
@@ -10,6 +11,7 @@ use rheodisk_observe::{Observer, Snapshot};
 use rheodisk_potential::{HarmonicAttractive, PairPotential};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
+use std::sync::Arc;
 
 /// A running simulation behind one dynamic call per batch of steps: the
 /// concrete potential, damping and box are fixed when it is built, and the
@@ -166,6 +168,7 @@ impl Simulation {
             observers: Vec::new(),
             state: None,
             boundary: AutoBoundary,
+            thermostat: None,
         }
     }
 
@@ -253,6 +256,7 @@ pub struct SimulationBuilder<P, D, K = AutoBoundary> {
     observers: Vec<Box<dyn Observer>>,
     state: Option<serde_json::Value>,
     boundary: K,
+    thermostat: Option<Arc<dyn Thermostat>>,
 }
 
 /// The box a builder makes unless given one: Lees-Edwards at
@@ -366,6 +370,7 @@ impl<P: PairPotential + 'static, D: PairDamping + 'static, K: BoundaryChoice>
             observers: self.observers,
             state: self.state,
             boundary,
+            thermostat: self.thermostat,
         }
     }
 
@@ -411,6 +416,13 @@ impl<P: PairPotential + 'static, D: PairDamping + 'static, K: BoundaryChoice>
     /// [`Integrator::with_solve_tolerance`]).
     pub fn solve_tolerance(mut self, tolerance: f64) -> Self {
         self.solve_tolerance = tolerance;
+        self
+    }
+
+    /// A thermostat acting after every step (default none; see
+    /// `rheodisk_integrate::thermostat`).
+    pub fn thermostat(mut self, thermostat: Option<Arc<dyn Thermostat>>) -> Self {
+        self.thermostat = thermostat;
         self
     }
 
@@ -530,7 +542,8 @@ impl<P: PairPotential + 'static, D: PairDamping + 'static, K: BoundaryChoice>
         )?
         .with_active_skin(self.active_skin)?
         .with_solve_tolerance(self.solve_tolerance)?
-        .with_threads(self.threads)?;
+        .with_threads(self.threads)?
+        .with_thermostat(self.thermostat)?;
         Ok(Simulation {
             dynamics: Box::new(integrator),
             observers: self.observers,

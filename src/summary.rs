@@ -193,6 +193,56 @@ pub struct Summary {
     /// `run.profile_slabs`), see [`rheodisk_observe::Band`].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub band: Option<Band>,
+    /// With a thermostat: the window's kinetic and configurational
+    /// temperature.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub temperature: Option<TemperatureSummary>,
+}
+
+/// The temperatures of a thermostatted run over its window (block
+/// averages), beside the thermostat's target.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+pub struct TemperatureSummary {
+    /// The thermostat's temperature `T`.
+    pub target: f64,
+    /// Kinetic temperature of the peculiar velocities.
+    pub kinetic: Estimate,
+    /// Configurational temperature `sum |F|^2 / sum lap U`.
+    pub configurational: Estimate,
+}
+
+/// The window's temperatures: the samples after the transient strain, or
+/// (with stages) from step `window_start` on, as the run's other means.
+pub fn temperature_summary(
+    config: &RunConfig,
+    samples: &[Sample],
+    temperatures: &[[f64; 2]],
+    window_start: u64,
+) -> Option<TemperatureSummary> {
+    let target = config
+        .thermostat
+        .runtime(config.seed)
+        .map(|t| t.temperature())?;
+    let per_sample = config.steps_per_sample();
+    let window: Vec<[f64; 2]> = temperatures
+        .iter()
+        .zip(samples)
+        .enumerate()
+        .filter(|&(k, (_, s))| {
+            if config.stages.is_empty() {
+                s.strain >= config.run.transient - 1e-9
+            } else {
+                (k as u64 + 1) * per_sample > window_start
+            }
+        })
+        .map(|(_, (t, _))| *t)
+        .collect();
+    let column = |c: usize| window.iter().map(|t| t[c]).collect::<Vec<f64>>();
+    Some(TemperatureSummary {
+        target,
+        kinetic: block_average(&column(0), config.run.blocks)?,
+        configurational: block_average(&column(1), config.run.blocks)?,
+    })
 }
 
 impl Summary {
@@ -271,6 +321,7 @@ impl Summary {
             walls,
             stages: Vec::new(),
             band: None,
+            temperature: None,
         })
     }
 }

@@ -1,7 +1,9 @@
 //! `rheodisk bench`: the cost of the real pipeline on a sheared packing.
 
 use anyhow::Result;
+use rheodisk::integrate::{Dpd, Langevin, Thermostat};
 use rheodisk::{HarmonicAttractive, OverlapDamping, Packing, Scheme, Simulation};
+use std::sync::Arc;
 use std::time::Instant;
 
 /// Options of `rheodisk bench`.
@@ -52,6 +54,17 @@ pub struct BenchArgs {
     /// Seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Thermostat: none (default), langevin or dpd (docs/thermostat.md).
+    #[arg(long, default_value = "none")]
+    thermostat: String,
+    /// The thermostat's temperature (0 times the same work as any other:
+    /// the thermostat's own cost, without the thermal motion's extra list
+    /// builds).
+    #[arg(long, default_value_t = 1e-3)]
+    temperature: f64,
+    /// The thermostat's friction.
+    #[arg(long, default_value_t = 1.0)]
+    friction: f64,
     /// The box: lees-edwards, or walls (rough walls 2 d_s thick cut from
     /// the relaxed packing, the top one at v_w = gammadot l_y; the cost is
     /// per disk, wall disks included).
@@ -156,6 +169,26 @@ fn measure(a: &BenchArgs, threads: usize) -> Result<()> {
     Ok(())
 }
 
+/// The thermostat a `--thermostat` name stands for.
+fn thermostat(a: &BenchArgs) -> Result<Option<Arc<dyn Thermostat>>> {
+    let (temperature, friction, seed) = (a.temperature, a.friction, a.seed);
+    Ok(match a.thermostat.as_str() {
+        "none" => None,
+        "langevin" => Some(Arc::new(Langevin {
+            temperature,
+            friction,
+            seed,
+        })),
+        "dpd" => Some(Arc::new(Dpd {
+            temperature,
+            friction,
+            cutoff: None,
+            seed,
+        })),
+        other => anyhow::bail!("--thermostat {other}: none, langevin or dpd"),
+    })
+}
+
 /// The benchmarked simulation: the packing relaxed with FIRE, under
 /// Lees-Edwards or between rough walls.
 fn build(a: &BenchArgs, scheme: Scheme, threads: usize) -> Result<Simulation> {
@@ -175,6 +208,7 @@ fn build(a: &BenchArgs, scheme: Scheme, threads: usize) -> Result<Simulation> {
         .active_skin(a.active_skin)
         .solve_tolerance(a.solve_tolerance)
         .threads(threads)
+        .thermostat(thermostat(a)?)
         .sample_every_steps(a.sample_steps.unwrap_or(u64::MAX));
     if let Some(slabs) = a.profile_slabs {
         if a.sample_steps.is_none() {

@@ -134,6 +134,13 @@ pub struct PairForce {
 pub trait PairVisitor {
     /// Calls `f` on every interacting pair, each once.
     fn for_each_pair(&self, f: &mut dyn FnMut(&PairForce));
+
+    /// Kinetic and configurational temperature of the state, when the
+    /// visitor knows the potential's second derivative (the integrator
+    /// does); `None` by default.
+    fn temperatures(&self) -> Option<crate::Temperatures> {
+        None
+    }
 }
 
 /// No pairs (for snapshots made by hand).

@@ -4,11 +4,13 @@ use crate::forces::PairSums;
 use crate::kernel::{self, Block, Record, Relaxation, Scratch};
 use crate::stripes::{COLOURS, Stripes};
 use crate::team::{Handout, Team, Window};
+use crate::thermostat::{Thermostat, ThermostatPair, ThermostatSetup, ThermostatStep};
 use crate::{IntegrateError, PairDamping, Particles};
 use rheodisk_boundary::{Boundary, Vec2};
 use rheodisk_neighbour::NeighbourList;
 use rheodisk_potential::PairPotential;
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 
 /// How the damping force enters the velocity Verlet step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -171,6 +173,10 @@ pub struct Integrator<P, D, B> {
     /// Between rough walls: the indices of the bottom and the top wall's
     /// disks (in the current order; empty without walls).
     wall_disks: [Vec<u32>; 2],
+    /// The thermostat acting after each step (`None`: athermal).
+    thermostat: Option<Arc<dyn Thermostat>>,
+    /// The interacting pairs handed to a pairwise thermostat (scratch).
+    thermostat_pairs: Vec<ThermostatPair>,
 }
 
 impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
@@ -256,6 +262,8 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
             arch: pulp::Arch::new(),
             pending_kick: false,
             wall_disks: [Vec::new(), Vec::new()],
+            thermostat: None,
+            thermostat_pairs: Vec::new(),
         };
         me.index_walls();
         if let Some(w) = walls {
@@ -323,6 +331,77 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         }
         self.threads = threads;
         Ok(self)
+    }
+
+    /// Sets the thermostat that acts once after every step (the `O` part of
+    /// the splitting in [`crate::thermostat`]; default none, which leaves
+    /// every step as it was, bit for bit). Refuses a thermostat its
+    /// [`Thermostat::check`] refuses for this box and these disks.
+    pub fn with_thermostat(
+        mut self,
+        thermostat: Option<Arc<dyn Thermostat>>,
+    ) -> Result<Self, IntegrateError> {
+        if let Some(t) = &thermostat {
+            let p = &self.state.particles;
+            t.check(&ThermostatSetup {
+                walls: self.state.boundary.walls().is_some(),
+                min_range: self.potential.range(p.min_diameter()),
+            })?;
+        }
+        self.thermostat = thermostat;
+        Ok(self)
+    }
+
+    /// The thermostat, if any.
+    pub fn thermostat(&self) -> Option<&dyn Thermostat> {
+        self.thermostat.as_deref()
+    }
+
+    /// Kinetic and configurational temperature of the current state
+    /// ([`crate::thermostat::Temperatures`]), from the list's active pairs.
+    pub fn temperatures(&self) -> crate::thermostat::Temperatures {
+        crate::thermostat::temperatures(
+            &self.state.particles,
+            self.nlist.active_pairs(),
+            &self.potential,
+            &self.state.boundary,
+        )
+    }
+
+    /// The thermostat's update at the end of a step; with `OBSERVE` its pair
+    /// virial joins the dissipative virial of the step's pair sums.
+    fn thermostat_step<const OBSERVE: bool>(&mut self) -> Result<(), IntegrateError> {
+        let Some(t) = self.thermostat.clone() else {
+            return Ok(());
+        };
+        self.thermostat_pairs.clear();
+        if t.pairwise() {
+            crate::thermostat::interacting_pairs(
+                &self.state.particles,
+                self.nlist.active_pairs(),
+                &self.potential,
+                &self.state.boundary,
+                &mut self.thermostat_pairs,
+            );
+        }
+        let p = &mut self.state.particles;
+        let virial = t.apply(&mut ThermostatStep {
+            vel: &mut p.vel,
+            mass: &p.mass,
+            id: &p.id,
+            step: self.state.step,
+            dt: self.dt,
+            pairs: &self.thermostat_pairs,
+        });
+        if OBSERVE {
+            for (w, v) in self.sums.virial_dissipative.iter_mut().zip(virial) {
+                *w += v;
+            }
+        }
+        if p.vel.iter().any(|c| !(c.x.is_finite() && c.y.is_finite())) {
+            return Err(self.non_finite());
+        }
+        Ok(())
     }
 
     /// Threads of [`Integrator::run`].
@@ -650,6 +729,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
                 return Err(self.non_finite());
             }
             self.end_wall_step(dt);
+            self.thermostat_step::<OBSERVE>()?;
         } else {
             // Velocity Verlet: damping from the half-step velocities, then
             // the explicit second half-kick. Pairwise split: the
@@ -666,9 +746,10 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
                 self.sums = sums;
             }
             self.end_wall_step(dt);
-            if defer && !split {
+            if defer && !split && self.thermostat.is_none() {
                 // The next kick-drift pass gives this half-kick; a force
                 // that is not finite shows there as a step that is not.
+                // (A thermostat acts after the half-kick: no deferral.)
                 self.pending_kick = true;
                 return Ok(());
             }
@@ -678,6 +759,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
             if split {
                 self.damping_sweep::<OBSERVE>(team);
             }
+            self.thermostat_step::<OBSERVE>()?;
         }
         Ok(())
     }
@@ -1157,6 +1239,10 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> crate::PairVisitor for Integ
             &self.state.boundary,
             f,
         );
+    }
+
+    fn temperatures(&self) -> Option<crate::Temperatures> {
+        Some(Integrator::temperatures(self))
     }
 }
 

@@ -21,6 +21,7 @@ mod kernel;
 mod particles;
 mod stripes;
 mod team;
+pub mod thermostat;
 
 pub use damping::{FullRangeDamping, NoDamping, OverlapDamping, PairDamping};
 pub use error::IntegrateError;
@@ -29,5 +30,6 @@ pub use integrator::{
     DEFAULT_SOLVE_TOLERANCE, Integrator, MAX_SOLVE_TOLERANCE, Scheme, State, StepInfo,
 };
 pub use particles::{BOTTOM_WALL, MOBILE, Particles, TOP_WALL};
+pub use thermostat::{Dpd, Langevin, Temperatures, Thermostat};
 
 pub use rheodisk_boundary::Vec2;
