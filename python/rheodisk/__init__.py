@@ -27,7 +27,7 @@ from __future__ import annotations
 import json
 import os
 import sys
-from typing import Any, Dict, Optional, Union
+from typing import Any, Dict, Optional, Tuple, Union
 
 import numpy as np
 
@@ -46,6 +46,9 @@ __all__ = [
     "NoDamping",
     "LeesEdwards",
     "Walls",
+    "Langevin",
+    "Dpd",
+    "NoThermostat",
     "Simulation",
     "default_config",
     "from_ron",
@@ -100,6 +103,28 @@ def Walls(thickness: float, mass: Optional[float] = None) -> Config:
     return {"Walls": {"thickness": float(thickness), "mass": None if mass is None else float(mass)}}
 
 
+def Langevin(temperature: float, friction: float) -> Config:
+    """Langevin thermostat on the peculiar velocities (docs/thermostat.md)."""
+    return {"Langevin": {"temperature": float(temperature), "friction": float(friction)}}
+
+
+def Dpd(temperature: float, friction: float, cutoff: Optional[float] = None) -> Config:
+    """The DPD thermostat: pairwise and momentum conserving, weight
+    ``1 - r/r_c`` up to ``cutoff`` (default: each pair's interaction range)."""
+    return {
+        "Dpd": {
+            "temperature": float(temperature),
+            "friction": float(friction),
+            "cutoff": None if cutoff is None else float(cutoff),
+        }
+    }
+
+
+def NoThermostat() -> str:
+    """No thermostat (the default: athermal)."""
+    return "None"
+
+
 def default_config() -> Config:
     """The built-in default run file (phi 0.82, u 2e-4, N 1000, gammadot 1e-3)."""
     return json.loads(_rheodisk.default_config_json())
@@ -140,6 +165,7 @@ _KEYWORDS = {
     "boundary": ("boundary",),
     "stages": ("stages",),
     "box_inertia": ("box_inertia",),
+    "thermostat": ("thermostat",),
 }
 
 
@@ -148,6 +174,7 @@ def _merge(base: Config, update: Config) -> Config:
         if isinstance(value, dict) and isinstance(base.get(key), dict) and key not in (
             "potential",
             "damping",
+            "thermostat",
         ):
             _merge(base[key], value)
         else:
@@ -160,7 +187,7 @@ def make_config(config: Union[None, str, os.PathLike, Config] = None, **keywords
     (a dict, RON text or the path of a RON file) and then by the keywords
     (``n``, ``phi``, ``aspect``, ``potential``, ``damping``, ``shear_rate``,
     ``dt``, ``scheme``, ``threads``, ``solve_tolerance``, ``relax``, ``seed``,
-    ``sample_every``, ``boundary``, ``stages``, ``box_inertia``)."""
+    ``sample_every``, ``boundary``, ``stages``, ``box_inertia``, ``thermostat``)."""
     cfg = default_config()
     if isinstance(config, os.PathLike) or (
         isinstance(config, str) and "\n" not in config and os.path.isfile(config)
@@ -351,6 +378,12 @@ class Simulation:
         """The samples as a pandas DataFrame (columns of ``timeseries.csv``),
         or a dict of numpy arrays when pandas is not installed."""
         return _frame(dict(self._engine.columns()))
+
+    def temperatures(self) -> Tuple[float, float]:
+        """Kinetic and configurational temperature of the current state,
+        ``(t_kin, t_conf)``: the peculiar velocities' ``sum m c^2 / (2 (N - 1))``
+        and ``sum |F|^2 / sum lap U`` (docs/thermostat.md)."""
+        return self._engine.temperatures()
 
     def timeseries_csv(self) -> str:
         """The samples as the text of ``timeseries.csv``."""

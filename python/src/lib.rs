@@ -180,6 +180,21 @@ impl Engine {
         self.with_built(py, |b| Ok(b.sim.dynamics().strain()))
     }
 
+    /// Kinetic and configurational temperature of the current state,
+    /// `(t_kin, t_conf)` (docs/thermostat.md).
+    fn temperatures(&self, py: Python<'_>) -> PyResult<(f64, f64)> {
+        self.with_built(py, |b| {
+            let t = b
+                .sim
+                .dynamics()
+                .snapshot()
+                .pairs
+                .temperatures()
+                .expect("the engine's pair visitor knows the temperatures");
+            Ok((t.kinetic, t.configurational))
+        })
+    }
+
     /// The time series as `rheodisk run` writes it (`timeseries.csv`).
     fn timeseries_csv(&self, py: Python<'_>) -> PyResult<String> {
         self.with_built(py, |b| Ok(rheodisk::run::timeseries_csv(&b.samples)))

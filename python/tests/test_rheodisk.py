@@ -277,3 +277,31 @@ def test_observers_get_every_sample_once_and_builder_values_reach_the_run_file()
     assert walls["boundary"] == {"Walls": {"thickness": 3.0, "mass": None}}
     with pytest.raises(rheodisk.ConfigError):
         rheodisk.make_config(boundary=rheodisk.Walls(thickness=3.0))  # walls need stages
+
+
+def test_a_langevin_thermostat_from_python_holds_the_temperature():
+    temperature = 1e-3
+    sim = rheodisk.Simulation(
+        n=400,
+        phi=0.3,
+        potential=rheodisk.HarmonicAttractive(u=0.0),
+        damping=rheodisk.NoDamping(),
+        shear_rate=1e-3,
+        relax=None,
+        thermostat=rheodisk.Langevin(temperature=temperature, friction=1.0),
+        progress=False,
+    )
+    # Ten friction times to equilibrate, then the mean over forty states a
+    # friction time apart (each an independent draw of the peculiar
+    # velocities: kinetic temperature's relative error about 0.07 / sqrt(40)).
+    sim.run(steps=50)
+    kinetic = []
+    for _ in range(40):
+        sim.run(steps=5)
+        kinetic.append(sim.temperatures()[0])
+    ratio = np.mean(kinetic) / temperature
+    assert abs(ratio - 1.0) < 0.05, ratio
+    with pytest.raises(rheodisk.ConfigError, match="thermostat"):
+        rheodisk.make_config(thermostat=rheodisk.Langevin(temperature=-1.0, friction=1.0))
+    with pytest.raises(rheodisk.ConfigError, match="friction"):
+        rheodisk.make_config(thermostat=rheodisk.Dpd(temperature=1e-3, friction=0.0))
