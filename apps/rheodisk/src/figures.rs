@@ -4,7 +4,9 @@
 //!
 //! ```text
 //! rheodisk figures CAMPAIGN_DIR | TABLE.csv [--out DIR] [--residuals]
-//!                                                           figures 1-4 (PNG, SVG, CSV, .py), fits.json
+//!                                                           figures 1-4 (PNG, SVG, CSV, .py), fits.json;
+//!                                                           with protocols.csv beside the table also
+//!                                                           figR1-figR5, rheometer.json
 //! rheodisk figures RUN_DIR [--out DIR]                      fig5_shear_band, fig5_space_time, band.json
 //! rheodisk figures --stress RUN... [--flow-curve CAMPAIGN_DIR | TABLE.csv] [--out DIR]
 //!                                                           figS1_stress_control, stress_control.json
@@ -15,6 +17,7 @@
 
 use anyhow::{Context, Result};
 use clap::Args;
+use rheodisk_campaign::protocol_table::PROTOCOL_TABLE_FILE;
 use rheodisk_campaign::table::TABLE_FILE;
 use rheodisk_figures::Report;
 use rheodisk_figures::runs::{PROFILE_FILE, PROFILES_FILE};
@@ -83,12 +86,29 @@ pub fn run(args: &FiguresArgs) -> Result<()> {
                     .parent()
                     .map_or_else(|| PathBuf::from("figures"), |p| p.join("figures"))
             });
-            let options = rheodisk_figures::FigureOptions {
-                residual_panel: args.residuals,
-            };
-            let report = rheodisk_figures::draw_figures_with(&rows, &out, &options)
-                .with_context(|| format!("drawing the figures into {}", out.display()))?;
-            print(&report, "fits");
+            let folder = table.parent().unwrap_or(Path::new("."));
+            let protocols = folder.join(PROTOCOL_TABLE_FILE);
+            // A campaign of protocol grids only has an empty table.csv.
+            if !rows.is_empty() || !protocols.is_file() {
+                let options = rheodisk_figures::FigureOptions {
+                    residual_panel: args.residuals,
+                };
+                let report = rheodisk_figures::draw_figures_with(&rows, &out, &options)
+                    .with_context(|| format!("drawing the figures into {}", out.display()))?;
+                print(&report, "fits");
+            }
+            if protocols.is_file() {
+                let prows = rheodisk_campaign::protocol_table::read(&protocols)
+                    .with_context(|| format!("reading {}", protocols.display()))?;
+                let workspace = folder.join(rheodisk_campaign::sweep::WORKSPACE_DIR);
+                let report = rheodisk_figures::rheometer::draw_rheometer_figures(
+                    &prows,
+                    workspace.is_dir().then_some(workspace.as_path()),
+                    &out,
+                )
+                .with_context(|| format!("drawing the rheometer figures into {}", out.display()))?;
+                print(&report, "numbers");
+            }
         }
     }
     if !args.stress.is_empty() {

@@ -5,9 +5,12 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use rheodisk::run::Progress;
+use rheodisk_campaign::protocol_table::PROTOCOL_TABLE_FILE;
 use rheodisk_campaign::sweep::{self, Monitor};
 use rheodisk_campaign::table::TABLE_FILE;
-use rheodisk_campaign::{Campaign, Plan, PlannedPoint, Start, SweepReport, TableRow, presets};
+use rheodisk_campaign::{
+    Campaign, Plan, PlannedPoint, ProtocolPoint, ProtocolRow, Start, SweepReport, TableRow, presets,
+};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -20,8 +23,9 @@ const SECONDS_PER_ATOM_STEP: f64 = 50e-9;
 /// Options of `rheodisk sweep`.
 #[derive(Args, Debug)]
 pub struct SweepArgs {
-    /// The campaign: a preset (paper-quick, paper-full), a campaign RON file,
-    /// or a campaign folder to continue.
+    /// The campaign: a preset (paper-quick, paper-full, paper-validate,
+    /// rheometer-quick), a campaign RON file, or a campaign folder to
+    /// continue.
     pub campaign: String,
     /// Campaign folder (default: campaigns/<name>).
     #[arg(long)]
@@ -67,13 +71,21 @@ pub fn run(args: &SweepArgs) -> Result<()> {
         return Ok(());
     }
     if args.collect {
-        let rows = sweep::collect(&plan, &dir)?;
+        let (rows, protocol_rows) = sweep::collect_all(&plan, &dir)?;
         println!(
             "{}: {} of {} points finished",
             dir.join(TABLE_FILE).display(),
             rows.len(),
-            plan.points().count()
+            plan.points().filter(|p| p.protocol.is_none()).count()
         );
+        if plan.has_protocols() {
+            println!(
+                "{}: {} of {} protocol points finished",
+                dir.join(PROTOCOL_TABLE_FILE).display(),
+                protocol_rows.len(),
+                plan.points().filter(|p| p.protocol.is_some()).count()
+            );
+        }
         return Ok(());
     }
     if args.prepare_only {
@@ -179,8 +191,11 @@ fn print_plan(plan: &Plan, dir: &Path) {
     let c = &plan.campaign;
     println!("campaign {}: {}", c.name, c.description);
     println!("folder {}", dir.display());
-    println!("strain tiers (a rate takes the first with gammadot >= min_rate):");
-    for t in &c.strain {
+    let steady = !c.grids.is_empty();
+    if steady {
+        println!("strain tiers (a rate takes the first with gammadot >= min_rate):");
+    }
+    for t in c.strain.iter().filter(|_| steady) {
         let chained = t
             .chained_transient
             .map_or(String::new(), |x| format!(", chained transient {x}"));
@@ -197,6 +212,23 @@ fn print_plan(plan: &Plan, dir: &Path) {
         );
     }
     for chain in &plan.chains {
+        if let [point] = chain.points.as_slice()
+            && let Some(proto) = &point.protocol
+        {
+            let done = if sweep::is_finished(dir, &point.id) {
+                "done"
+            } else {
+                "to run"
+            };
+            println!(
+                "  {:<56} {} ({done}), {} steps, {:.2e} atom-steps",
+                point.id,
+                describe(proto, point),
+                point.steps(),
+                point.work()
+            );
+            continue;
+        }
         let rates: Vec<String> = chain
             .points
             .iter()
@@ -230,6 +262,28 @@ fn print_plan(plan: &Plan, dir: &Path) {
     );
 }
 
+/// One line on what a protocol point runs.
+fn describe(proto: &ProtocolPoint, point: &PlannedPoint) -> String {
+    match *proto {
+        ProtocolPoint::Oscillation {
+            amplitude,
+            omega,
+            cycles,
+            samples_per_cycle,
+        } => format!(
+            "oscillation gamma_0 = {amplitude:e}, omega = {omega:.4e} (period {:.4e}), {cycles} cycles of {samples_per_cycle} samples",
+            std::f64::consts::TAU / omega
+        ),
+        ProtocolPoint::Creep { sigma0, time, .. } => {
+            format!("creep sigma_0 = {sigma0:e} for time {time:e}")
+        }
+        ProtocolPoint::Startup { strain, .. } => format!(
+            "start-up at gammadot = {:e} to strain {strain}",
+            point.point.gammadot
+        ),
+    }
+}
+
 fn print_report(report: &SweepReport, dir: &Path) {
     println!(
         "{} of {} state points run: {} from a fresh packing, {} from the previous rate's final \
@@ -246,6 +300,12 @@ fn print_report(report: &SweepReport, dir: &Path) {
         println!("{} points still to run", report.pending);
     }
     println!("table: {}", dir.join(TABLE_FILE).display());
+    if dir.join(PROTOCOL_TABLE_FILE).exists() {
+        println!(
+            "protocol table: {}",
+            dir.join(PROTOCOL_TABLE_FILE).display()
+        );
+    }
 }
 
 /// One progress bar for the whole campaign: work done (atom-steps) of the
@@ -346,6 +406,33 @@ impl Monitor for CampaignBar {
             "done  {}: sigma = {:.4e} +- {:.1e}, z = {:.3}, {:.1} s",
             point.id, row.sigma, row.sigma_err, row.z, row.wall_seconds
         ));
+        self.done(point);
+    }
+
+    fn protocol_point_finished(&self, point: &PlannedPoint, row: &ProtocolRow) {
+        let what = match (row.storage, row.loss, row.creep_rate, row.peak_stress) {
+            (Some(gp), Some(gpp), _, _) => format!("G' = {gp:.4e}, G'' = {gpp:.4e}"),
+            (_, _, Some(rate), _) => format!(
+                "creep strain = {:.4e}, rate = {rate:.2e}, final rate = {:.2e}",
+                row.creep_strain.unwrap_or(f64::NAN),
+                row.final_rate.unwrap_or(f64::NAN)
+            ),
+            (_, _, _, Some(peak)) => format!(
+                "peak stress = {peak:.4e} at strain {:.3}",
+                row.strain_at_peak.unwrap_or(f64::NAN)
+            ),
+            _ => format!("sigma = {:.4e}", row.sigma),
+        };
+        self.say(format!(
+            "done  {}: {what}, {:.1} s",
+            point.id, row.wall_seconds
+        ));
+        self.done(point);
+    }
+}
+
+impl CampaignBar {
+    fn done(&self, point: &PlannedPoint) {
         let mut s = self.state.lock().expect("not poisoned");
         s.running.remove(&point.id);
         s.done_work += point.work();

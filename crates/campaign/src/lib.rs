@@ -9,7 +9,9 @@
 //! - [`sweep`]: the campaign folder (also a signac/row workspace), running
 //!   chains several at once, skipping finished points, resuming unfinished
 //!   ones, rewriting the table as points finish.
-//! - [`table`]: the campaign table (CSV, one row a state point).
+//! - [`table`]: the campaign table (CSV, one row a steady-shear point).
+//! - [`protocol`]: rheometer protocols as grids (amplitude and frequency
+//!   sweeps, creep series, start-ups); [`protocol_table`]: their table.
 //! - [`presets`]: the campaigns shipped with the program.
 //!
 //! ```
@@ -31,12 +33,16 @@
 mod error;
 pub mod plan;
 pub mod presets;
+pub mod protocol;
+pub mod protocol_table;
 pub mod spec;
 pub mod sweep;
 pub mod table;
 
 pub use error::CampaignError;
 pub use plan::{Chain, Plan, PlannedPoint, StatePoint};
+pub use protocol::{Protocol, ProtocolGrid, ProtocolPoint};
+pub use protocol_table::ProtocolRow;
 pub use spec::{Campaign, Grid, StrainTier};
 pub use sweep::{Monitor, Start, SweepReport};
 pub use table::TableRow;

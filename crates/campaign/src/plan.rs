@@ -1,6 +1,7 @@
 //! From a campaign to its chains of state points, each with its run file.
 
 use crate::error::CampaignError;
+use crate::protocol::ProtocolPoint;
 use crate::spec::Campaign;
 use rheodisk::RunConfig;
 use rheodisk::potential::PotentialSpec;
@@ -24,7 +25,7 @@ pub struct StatePoint {
 
 /// A number as it appears in ids: shortest round-trip form, exponent
 /// notation below `1e-3` (`0.82`, `0.001`, `2e-4`).
-fn num(x: f64) -> String {
+pub(crate) fn num(x: f64) -> String {
     if x == 0.0 {
         "0".to_owned()
     } else if (1e-3..1e6).contains(&x.abs()) {
@@ -94,17 +95,36 @@ pub struct PlannedPoint {
     pub previous: Option<String>,
     /// Its complete run file.
     pub config: RunConfig,
+    /// The rheometer protocol it runs (`None`: steady shear at its rate).
+    pub protocol: Option<ProtocolPoint>,
 }
 
 impl PlannedPoint {
-    /// Steps of the run (without the initial relaxation).
+    /// Steps of the run (without the initial relaxation): a protocol
+    /// point's its stage's.
     pub fn steps(&self) -> u64 {
-        self.config.total_steps()
+        if self.config.stages.is_empty() {
+            self.config.total_steps()
+        } else {
+            self.config.schedule_steps()
+        }
     }
 
     /// Work of the run in atom-steps, for progress and time estimates.
     pub fn work(&self) -> f64 {
         self.steps() as f64 * self.point.n as f64
+    }
+
+    /// The signac/row state point: [`StatePoint::statepoint_json`], for a
+    /// protocol point with its `protocol` and the point's own id as its
+    /// chain.
+    pub fn statepoint_json(&self) -> serde_json::Value {
+        let mut v = self.point.statepoint_json();
+        if let Some(p) = &self.protocol {
+            v["protocol"] = serde_json::to_value(p).expect("serialises");
+            v["chain"] = serde_json::Value::String(self.id.clone());
+        }
+        v
     }
 
     /// What the table says the point started from.
@@ -191,6 +211,7 @@ impl Plan {
                 point: p,
                 previous,
                 config,
+                protocol: None,
             };
             match chains.last_mut() {
                 Some(c) if c.id == chain_id => c.points.push(planned),
@@ -200,10 +221,16 @@ impl Plan {
                 }),
             }
         }
+        chains.extend(protocol_chains(campaign)?);
         Ok(Self {
             campaign: campaign.clone(),
             chains,
         })
+    }
+
+    /// Whether the campaign has protocol points (and so `protocols.csv`).
+    pub fn has_protocols(&self) -> bool {
+        self.points().any(|p| p.protocol.is_some())
     }
 
     /// All points, chain by chain.
@@ -220,6 +247,90 @@ impl Plan {
     pub fn work(&self) -> f64 {
         self.chains.iter().map(Chain::work).sum()
     }
+}
+
+/// The protocol points of `campaign`, each a chain of its own, ordered by
+/// `(phi, u, N, seed)` and then by protocol and parameters; a point in two
+/// grids runs once.
+fn protocol_chains(campaign: &Campaign) -> Result<Vec<Chain>, CampaignError> {
+    let base = &campaign.base;
+    let base_u = match base.potential {
+        PotentialSpec::HarmonicAttractive { u, .. } => u,
+        PotentialSpec::Hertzian { .. } => 0.0,
+    };
+    let mut points: Vec<(StatePoint, ProtocolPoint, usize)> = Vec::new();
+    for (k, grid) in campaign.protocols.iter().enumerate() {
+        let phis = grid.phi.clone().unwrap_or(vec![base.system.phi]);
+        let us = grid.u.clone().unwrap_or(vec![base_u]);
+        let ns = grid.n.clone().unwrap_or(vec![base.system.n]);
+        let seeds = grid.seeds.clone().unwrap_or(vec![base.seed]);
+        let drives = grid.protocol.points();
+        for &phi in &phis {
+            for &u in &us {
+                for &n in &ns {
+                    for &seed in &seeds {
+                        for &(gammadot, proto) in &drives {
+                            let sp = StatePoint {
+                                phi,
+                                u,
+                                gammadot,
+                                n,
+                                seed,
+                            };
+                            points.push((sp, proto, k));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    points.sort_by(|a, b| {
+        a.0.chain_key_cmp(&b.0)
+            .then(a.1.cmp(&b.1))
+            .then(a.0.gammadot.total_cmp(&b.0.gammadot))
+    });
+    points.dedup_by(|a, b| a.0 == b.0 && a.1 == b.1);
+    let mut chains: Vec<Chain> = Vec::new();
+    for (sp, proto, k) in points {
+        let id = format!("{}_{}", sp.chain_id(), proto.id_suffix(sp.gammadot));
+        if chains.iter().any(|c| c.id == id) {
+            return Err(CampaignError::invalid(
+                format!("protocols[{k}].protocol"),
+                &id,
+                "one set of parameters per point: two grids give this point different samples (samples_per_cycle or samples)",
+            ));
+        }
+        let mut config = point_base(campaign, &sp);
+        proto.apply(&mut config, sp.gammadot);
+        config.validate().map_err(|source| CampaignError::Point {
+            point: id.clone(),
+            source,
+        })?;
+        chains.push(Chain {
+            id: id.clone(),
+            points: vec![PlannedPoint {
+                point: sp,
+                id,
+                previous: None,
+                config,
+                protocol: Some(proto),
+            }],
+        });
+    }
+    Ok(chains)
+}
+
+/// The base run file with the state point's `phi, n, seed, u` set.
+fn point_base(campaign: &Campaign, p: &StatePoint) -> RunConfig {
+    let mut c = campaign.base.clone();
+    c.system.phi = p.phi;
+    c.system.n = p.n;
+    c.seed = p.seed;
+    if let PotentialSpec::HarmonicAttractive { eps, .. } = c.potential {
+        c.potential = PotentialSpec::HarmonicAttractive { u: p.u, eps };
+    }
+    c.program_version = None;
+    c
 }
 
 fn point_config(

@@ -12,6 +12,10 @@ pub const PRESETS: &[(&str, &str)] = &[
         "paper-validate",
         include_str!("../presets/paper-validate.ron"),
     ),
+    (
+        "rheometer-quick",
+        include_str!("../presets/rheometer-quick.ron"),
+    ),
 ];
 
 /// The RON text of preset `name`.

@@ -17,6 +17,10 @@
 //! )
 //! ```
 //!
+//! Beside `grids`, `protocols: [..]` lists grids of rheometer protocols
+//! (amplitude and frequency sweeps, creep, start-up; [`crate::protocol`]);
+//! a campaign may have either or both.
+//!
 //! The state points are the union of the grids (each grid a Cartesian
 //! product `phi x u x gammadot x n x seeds`; a point in two grids is run
 //! once). Points sharing `(phi, u, n, seed)` form a *chain*: its rates run
@@ -24,6 +28,7 @@
 //! before (with `chain_rates: true`), so that it needs a shorter transient.
 
 use crate::error::CampaignError;
+use crate::protocol::ProtocolGrid;
 use rheodisk::RunConfig;
 use rheodisk::potential::PotentialSpec;
 use serde::{Deserialize, Serialize};
@@ -45,9 +50,14 @@ pub struct Campaign {
     /// the others run with the base's.
     #[serde(default)]
     pub base: RunConfig,
-    /// The grids of state points (at least one).
+    /// The grids of steady-shear state points (at least one, unless there
+    /// are protocol grids).
     #[serde(default)]
     pub grids: Vec<Grid>,
+    /// The grids of rheometer protocols: amplitude and frequency sweeps,
+    /// creep series, start-ups ([`crate::protocol`]).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub protocols: Vec<ProtocolGrid>,
     /// Strain budget by rate: the first tier (in order of decreasing
     /// `min_rate`) with `gammadot >= min_rate` applies.
     #[serde(default = "default_tiers")]
@@ -191,7 +201,7 @@ impl Campaign {
             return Err(CampaignError::invalid("jobs", "0", "an integer >= 1"));
         }
         self.validate_base()?;
-        if self.grids.is_empty() {
+        if self.grids.is_empty() && self.protocols.is_empty() {
             return Err(CampaignError::invalid(
                 "grids",
                 "[]",
@@ -200,6 +210,9 @@ impl Campaign {
         }
         for (g, grid) in self.grids.iter().enumerate() {
             grid.validate(g, self)?;
+        }
+        for (k, grid) in self.protocols.iter().enumerate() {
+            grid.validate(k, self)?;
         }
         self.validate_tiers()?;
         Ok(())
@@ -358,16 +371,26 @@ impl Campaign {
 
 impl Grid {
     fn validate(&self, g: usize, campaign: &Campaign) -> Result<(), CampaignError> {
+        let at = format!("grids[{g}]");
         check_list(
-            g,
+            &at,
             "gammadot",
             &self.gammadot,
             |r| r.is_finite() && r > 0.0,
             "finite and > 0 (a sheared run needs a positive rate)",
         )?;
+        self.validate_lists(&at, campaign)
+    }
+
+    /// Checks the lists `phi`, `u`, `n`, `seeds` of the grid at path `at`.
+    pub(crate) fn validate_lists(
+        &self,
+        at: &str,
+        campaign: &Campaign,
+    ) -> Result<(), CampaignError> {
         if let Some(phi) = &self.phi {
             check_list(
-                g,
+                at,
                 "phi",
                 phi,
                 |p| p.is_finite() && p > 0.0 && p <= 1.2,
@@ -382,13 +405,13 @@ impl Grid {
                 )
             {
                 return Err(CampaignError::invalid(
-                    format!("grids[{g}].u"),
+                    format!("{at}.u"),
                     format!("{u:?}"),
                     "no u list unless base.potential is HarmonicAttractive (the only potential with a u)",
                 ));
             }
             check_list(
-                g,
+                at,
                 "u",
                 u,
                 |x| x.is_finite() && (0.0..=0.5).contains(&x),
@@ -396,19 +419,19 @@ impl Grid {
             )?;
         }
         if let Some(n) = &self.n {
-            check_list(g, "n", n, |x| x >= 2, "an integer >= 2")?;
+            check_list(at, "n", n, |x| x >= 2, "an integer >= 2")?;
         }
         if let Some(s) = &self.seeds {
-            check_list(g, "seeds", s, |_| true, "")?;
+            check_list(at, "seeds", s, |_| true, "")?;
         }
         Ok(())
     }
 }
 
-/// Checks the list `grids[g].name`: at least one value, each `ok`
-/// (else the error names the element, its value and `allowed`).
+/// Checks the list `AT.name` (`at` e.g. `grids[0]`): at least one value,
+/// each `ok` (else the error names the element, its value and `allowed`).
 fn check_list<T: Copy + std::fmt::Display>(
-    g: usize,
+    at: &str,
     name: &str,
     values: &[T],
     ok: impl Fn(T) -> bool,
@@ -416,14 +439,14 @@ fn check_list<T: Copy + std::fmt::Display>(
 ) -> Result<(), CampaignError> {
     if values.is_empty() {
         return Err(CampaignError::invalid(
-            format!("grids[{g}].{name}"),
+            format!("{at}.{name}"),
             "[]",
             "at least one value",
         ));
     }
     match values.iter().position(|&x| !ok(x)) {
         Some(i) => Err(CampaignError::invalid(
-            format!("grids[{g}].{name}[{i}]"),
+            format!("{at}.{name}[{i}]"),
             values[i],
             allowed,
         )),

@@ -5,13 +5,15 @@
 //! ```text
 //! DIR/campaign.ron                          the resolved campaign
 //! DIR/workflow.toml                         row workflow: `rheodisk sweep-point` per chain
-//! DIR/table.csv                             one row a finished state point
+//! DIR/table.csv                             one row a finished steady-shear point
+//! DIR/protocols.csv                         one row a finished protocol point (with protocol grids)
 //! DIR/workspace/<id>/signac_statepoint.json the state point (row's value file)
 //! DIR/workspace/<id>/config.ron, timeseries.csv, summary.json, checkpoint.json
 //! ```
 
 use crate::error::CampaignError;
 use crate::plan::{Chain, Plan, PlannedPoint};
+use crate::protocol_table::{self, PROTOCOL_TABLE_FILE, ProtocolRow};
 use crate::spec::Campaign;
 use crate::table::{self, TABLE_FILE, TableRow};
 use rheodisk::run::{self, CHECKPOINT_FILE, Checkpoint, Progress, SUMMARY_FILE, Summary};
@@ -50,6 +52,8 @@ pub trait Monitor: Sync {
     fn point_progress(&self, _point: &PlannedPoint, _progress: Progress) {}
     /// A point finished and the table was rewritten.
     fn point_finished(&self, _point: &PlannedPoint, _row: &TableRow) {}
+    /// A protocol point finished and the protocol table was rewritten.
+    fn protocol_point_finished(&self, _point: &PlannedPoint, _row: &ProtocolRow) {}
     /// Asked before each point: `false` stops the workers there (a hook
     /// for tests and interactive use; the points left stay pending).
     fn keep_going(&self) -> bool {
@@ -131,10 +135,12 @@ pub fn prepare(plan: &Plan, dir: &Path) -> Result<(), CampaignError> {
     for p in plan.points() {
         let pdir = point_dir(dir, &p.id);
         std::fs::create_dir_all(&pdir).map_err(CampaignError::io(&pdir))?;
-        let sp = serde_json::to_string_pretty(&p.point.statepoint_json()).expect("serialises");
+        let sp = serde_json::to_string_pretty(&p.statepoint_json()).expect("serialises");
         write_if_changed(&pdir.join(STATEPOINT_FILE), &(sp + "\n"))?;
     }
-    if !dir.join(TABLE_FILE).exists() {
+    if !dir.join(TABLE_FILE).exists()
+        || (plan.has_protocols() && !dir.join(PROTOCOL_TABLE_FILE).exists())
+    {
         collect(plan, dir)?;
     }
     Ok(())
@@ -204,10 +210,21 @@ walltime.per_directory = "{walltime}"
     )
 }
 
-/// Rebuilds the table from the finished points' summaries (in plan order)
-/// and writes it atomically; returns its rows.
+/// Rebuilds the table from the finished steady-shear points' summaries (in
+/// plan order) and writes it atomically, and, for a campaign with protocol
+/// grids, the protocol table ([`collect_all`]); returns the table's rows.
 pub fn collect(plan: &Plan, dir: &Path) -> Result<Vec<TableRow>, CampaignError> {
+    collect_all(plan, dir).map(|(rows, _)| rows)
+}
+
+/// [`collect`], returning the protocol table's rows too (empty without
+/// protocol grids, when `protocols.csv` is not written).
+pub fn collect_all(
+    plan: &Plan,
+    dir: &Path,
+) -> Result<(Vec<TableRow>, Vec<ProtocolRow>), CampaignError> {
     let mut rows = Vec::new();
+    let mut protocol_rows = Vec::new();
     for p in plan.points() {
         let path = point_dir(dir, &p.id).join(SUMMARY_FILE);
         if !path.exists() {
@@ -218,10 +235,17 @@ pub fn collect(plan: &Plan, dir: &Path) -> Result<Vec<TableRow>, CampaignError> 
             path: path.clone(),
             message: e.to_string(),
         })?;
-        rows.push(TableRow::new(p, &s));
+        match ProtocolRow::new(p, &s) {
+            Some(row) => protocol_rows.push(row),
+            None => rows.push(TableRow::new(p, &s)),
+        }
     }
     table::write(&dir.join(TABLE_FILE), &rows)?;
-    Ok(rows)
+    if plan.has_protocols() {
+        protocol_table::fill_groups(&mut protocol_rows);
+        protocol_table::write(&dir.join(PROTOCOL_TABLE_FILE), &protocol_rows)?;
+    }
+    Ok((rows, protocol_rows))
 }
 
 struct Shared<'a> {
@@ -378,12 +402,9 @@ fn run_chain(shared: &Shared<'_>, chain: &Chain) -> Result<(), CampaignError> {
             return Ok(());
         }
         let start = run_point(shared.dir, point, shared.monitor)?;
-        let row = {
+        let (rows, protocol_rows) = {
             let _guard = shared.table_lock.lock().expect("not poisoned");
-            let rows = collect(shared.plan, shared.dir)?;
-            rows.into_iter()
-                .find(|r| r.id == point.id)
-                .expect("a finished point has a row")
+            collect_all(shared.plan, shared.dir)?
         };
         {
             let mut r = shared.report.lock().expect("not poisoned");
@@ -399,7 +420,22 @@ fn run_chain(shared: &Shared<'_>, chain: &Chain) -> Result<(), CampaignError> {
                 }
             }
         }
-        shared.monitor.point_finished(point, &row);
+        match point.protocol {
+            None => {
+                let row = rows
+                    .into_iter()
+                    .find(|r| r.id == point.id)
+                    .expect("a finished point has a row");
+                shared.monitor.point_finished(point, &row);
+            }
+            Some(_) => {
+                let row = protocol_rows
+                    .into_iter()
+                    .find(|r| r.id == point.id)
+                    .expect("a finished protocol point has a row");
+                shared.monitor.protocol_point_finished(point, &row);
+            }
+        }
     }
     Ok(())
 }

@@ -2,9 +2,10 @@
 //! `stem.py`, a matplotlib script that redraws the figure from it.
 //!
 //! The CSV has the columns `series,kind,x,y,yerr`: `kind` is `data` (the
-//! markers, `yerr` their error bar or empty), `fit`, `law` or `guide` (the
-//! drawn points of a line, clipped to the data range as in the PNG) or
-//! `residual` (the residual panel). The script holds the styles, labels and
+//! markers, `yerr` their error bar or empty), `fit`, `law`, `guide` or
+//! `trace` (the drawn points of a line, clipped to the data range as in the
+//! PNG; a trace is a measured time series) or `residual` (the residual
+//! panel). The script holds the styles, labels and
 //! scales, so that a figure is restyled without rerunning anything:
 //! `python3 stem.py [OUT.png]` (default `stem_mpl.png` beside it).
 

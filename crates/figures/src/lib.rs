@@ -12,6 +12,7 @@
 //! | `fig4b_connectivity_collapse` | `z_0 - z` against `gammadot tau_a`, `tau_a = c_a / u`, `c_a` from the rates where the weak curves' `z_0 - z` reaches `D = 0.25` ([`rheo_models::connectivity`]) |
 //! | `fig5_shear_band` | from one run folder ([`band`]): the local shear rate over the reference rate, `z(y)` with the global `z` and `z_iso = 4`, and `v_x(y)`, against `y` |
 //! | `fig5_space_time` | from one run folder's `profiles.csv`: local shear rate over the reference rate, colour against strain and `y` (PNG; SVG too up to [`band::SVG_MAX_CELLS`] cells) |
+//! | `figR1_moduli_vs_amplitude` ... `figR5_startup` | from a campaign's protocol table and point folders ([`rheometer`]): `G'`, `G''` against `gamma_0` and `omega`, Lissajous curves, creep compliance, seed-averaged start-up |
 //! | `figS1_stress_control` | from stress-controlled run folders ([`stress`]): `gammadot_w` against the time since the stress was imposed, one curve per `sigma_0`, beside the flow curve with each `sigma_0` |
 //!
 //! Each is written as PNG and SVG (every figure but the space-time picture
@@ -34,6 +35,8 @@ pub mod figures;
 mod lines;
 pub mod paint;
 pub mod plot;
+pub mod rheometer;
+pub mod rheometer_runs;
 pub mod runs;
 pub mod stress;
 pub mod text;
@@ -142,7 +145,8 @@ pub enum FigureError {
 /// A figure that was drawn.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Drawn {
-    /// Its stem (one of [`FIGURES`], [`band::FIGURES`], [`stress::FIGURES`]).
+    /// Its stem (one of [`FIGURES`], [`band::FIGURES`], [`stress::FIGURES`],
+    /// [`rheometer::FIGURES`]).
     pub name: &'static str,
     /// What it shows, in one line.
     pub title: String,

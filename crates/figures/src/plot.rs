@@ -89,6 +89,8 @@ pub enum LineKind {
     Law,
     /// A guide to the eye (a reference value, a slope).
     Guide,
+    /// A measured time series drawn as a line (a creep curve, a start-up).
+    Trace,
 }
 
 impl LineKind {
@@ -98,6 +100,7 @@ impl LineKind {
             LineKind::Fit => "fit",
             LineKind::Law => "law",
             LineKind::Guide => "guide",
+            LineKind::Trace => "trace",
         }
     }
 }
