@@ -264,8 +264,8 @@ fn print_plan(plan: &Plan, dir: &Path) {
 
 /// One line on what a protocol point runs.
 fn describe(proto: &ProtocolPoint, point: &PlannedPoint) -> String {
-    match *proto {
-        ProtocolPoint::Oscillation {
+    match proto {
+        &ProtocolPoint::Oscillation {
             amplitude,
             omega,
             cycles,
@@ -274,9 +274,29 @@ fn describe(proto: &ProtocolPoint, point: &PlannedPoint) -> String {
             "oscillation gamma_0 = {amplitude:e}, omega = {omega:.4e} (period {:.4e}), {cycles} cycles of {samples_per_cycle} samples",
             std::f64::consts::TAU / omega
         ),
-        ProtocolPoint::Creep { sigma0, time, .. } => {
-            format!("creep sigma_0 = {sigma0:e} for time {time:e}")
-        }
+        &ProtocolPoint::Creep {
+            sigma0,
+            time,
+            recovery,
+            ..
+        } => match recovery {
+            Some(r) => format!(
+                "creep sigma_0 = {sigma0:e} for time {time:e}, recovery at sigma_0 = 0 for time {r:e}"
+            ),
+            None => format!("creep sigma_0 = {sigma0:e} for time {time:e}"),
+        },
+        ProtocolPoint::StressSweep {
+            direction,
+            stresses,
+            time_per_step,
+            ..
+        } => format!(
+            "stress sweep {} over {} stresses {:e} .. {:e}, time {time_per_step:e} each",
+            direction.name(),
+            stresses.len(),
+            stresses.first().copied().unwrap_or(0.0),
+            stresses.last().copied().unwrap_or(0.0)
+        ),
         ProtocolPoint::Startup { strain, .. } => format!(
             "start-up at gammadot = {:e} to strain {strain}",
             point.point.gammadot

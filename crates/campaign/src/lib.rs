@@ -11,7 +11,8 @@
 //!   ones, rewriting the table as points finish.
 //! - [`table`]: the campaign table (CSV, one row a steady-shear point).
 //! - [`protocol`]: rheometer protocols as grids (amplitude and frequency
-//!   sweeps, creep series, start-ups); [`protocol_table`]: their table.
+//!   sweeps, creep series with recovery, stress sweeps up and down,
+//!   start-ups); [`protocol_table`]: their table.
 //! - [`presets`]: the campaigns shipped with the program.
 //!
 //! ```
@@ -34,6 +35,7 @@ mod error;
 pub mod plan;
 pub mod presets;
 pub mod protocol;
+mod protocol_sweep;
 pub mod protocol_table;
 pub mod spec;
 pub mod sweep;
@@ -41,7 +43,7 @@ pub mod table;
 
 pub use error::CampaignError;
 pub use plan::{Chain, Plan, PlannedPoint, StatePoint};
-pub use protocol::{Protocol, ProtocolGrid, ProtocolPoint};
+pub use protocol::{Direction, Protocol, ProtocolGrid, ProtocolPoint, Stresses};
 pub use protocol_table::ProtocolRow;
 pub use spec::{Campaign, Grid, StrainTier};
 pub use sweep::{Monitor, Start, SweepReport};

@@ -297,7 +297,7 @@ fn protocol_chains(campaign: &Campaign) -> Result<Vec<Chain>, CampaignError> {
             return Err(CampaignError::invalid(
                 format!("protocols[{k}].protocol"),
                 &id,
-                "one set of parameters per point: two grids give this point different samples (samples_per_cycle or samples)",
+                "one set of parameters per point: two grids give this point different samples (samples_per_cycle, samples or samples_per_step), or two stress sweeps with the same lowest and largest stress, number of stresses and time_per_step differ in their stresses or flow_threshold",
             ));
         }
         let mut config = point_base(campaign, &sp);

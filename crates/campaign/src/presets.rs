@@ -17,6 +17,10 @@ pub const PRESETS: &[(&str, &str)] = &[
         "rheometer-quick",
         include_str!("../presets/rheometer-quick.ron"),
     ),
+    (
+        "rheometer-sweeps",
+        include_str!("../presets/rheometer-sweeps.ron"),
+    ),
 ];
 
 /// The RON text of preset `name`.

@@ -1,6 +1,7 @@
 //! Rheometer protocols as campaign grids: amplitude and frequency sweeps of
-//! oscillatory shear, creep series and start-up of steady shear
-//! (docs/protocols.md has the drives and their analysis).
+//! oscillatory shear, creep series (with recovery), stress sweeps up and
+//! down and start-up of steady shear (docs/protocols.md has the drives and
+//! their analysis).
 //!
 //! ```text
 //! protocols: [
@@ -9,17 +10,21 @@
 //!     (phi: [0.82], u: [2e-3], n: [256],
 //!      protocol: Frequency(amplitude: 1e-2, omegas: [6.28e-3, 2e-2, 6.28e-2], cycles: 4)),
 //!     (phi: [0.82], u: [2e-3], n: [256],
-//!      protocol: Creep(stresses: [1e-4, 1e-3], time: 1e4)),
+//!      protocol: Creep(stresses: [1e-4, 1e-3], time: 1e4, recovery: Some(5e3))),
+//!     (phi: [0.82], u: [2e-3], n: [256],
+//!      protocol: StressSweep(stresses: [1e-4, 1e-3, 1e-2], time_per_step: 2e3)),
 //!     (phi: [0.82], u: [2e-3], n: [256], seeds: [1, 2, 3],
 //!      protocol: Startup(rates: [1e-3], strain: 2.0)),
 //! ]
 //! ```
 //!
 //! Each protocol grid is the Cartesian product `phi x u x n x seeds x` its
-//! protocol's list (amplitudes, frequencies, stresses or rates). Every
+//! protocol's list (amplitudes, frequencies, stresses or rates; a stress
+//! sweep is two points, up and down, each with all its stresses). Every
 //! point runs from a fresh (FIRE-relaxed, with the base's `relax`) packing
-//! as one stage of its drive; it is a chain of its own (no point starts
-//! from another's state).
+//! as one stage of its drive (a creep with recovery as two, a stress sweep
+//! as one a stress); it is a chain of its own (no point starts from
+//! another's state).
 
 use crate::error::CampaignError;
 use crate::plan::num;
@@ -28,6 +33,8 @@ use rheodisk::RunConfig;
 use rheodisk::config::{BoundarySpec, Drive, Stage};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
+
+pub use crate::protocol_sweep::{Direction, MAX_SWEEP_STRESSES, Stresses};
 
 /// A grid of state points, each run under one rheometer protocol. A missing
 /// list takes the base run file's value.
@@ -92,6 +99,28 @@ pub enum Protocol {
         /// Samples over the creep.
         #[serde(default = "default_samples")]
         samples: u32,
+        /// Length in time of a recovery at `sigma_0 = 0` after the creep
+        /// (`None`: no recovery). It is sampled as often as the creep.
+        #[serde(default)]
+        recovery: Option<f64>,
+    },
+    /// Stress sweeps up and down (the base run file needs `box_inertia`):
+    /// two points, each one run with one `Stress` stage a stress, every
+    /// stage continuing from the previous one's state. `up` runs the
+    /// stresses in increasing order from a quiescent packing, `down` in
+    /// decreasing order, so that it starts by flowing at the largest.
+    StressSweep {
+        /// Imposed stresses `sigma_0 > 0`, distinct (in any order).
+        stresses: Vec<f64>,
+        /// Length in time of each stage.
+        time_per_step: f64,
+        /// Samples per stage.
+        #[serde(default = "default_samples_per_step")]
+        samples_per_step: u32,
+        /// A stage flows when its mean rate over its second half exceeds
+        /// this rate (1/time); otherwise it arrests.
+        #[serde(default = "default_flow_threshold")]
+        flow_threshold: f64,
     },
     /// Start-up of steady shear from a quiescent packing, a point per rate
     /// (and seed: the table has the seed averages).
@@ -115,9 +144,18 @@ fn default_samples_per_cycle() -> u32 {
 fn default_samples() -> u32 {
     400
 }
+fn default_samples_per_step() -> u32 {
+    100
+}
+fn default_flow_threshold() -> f64 {
+    1e-6
+}
 
 /// What a protocol point runs (beside its `phi, u, N, seed`; a start-up's
 /// rate is the point's `gammadot`).
+// A point is a small value passed around by copy; the stress sweep's list
+// is inline (at most 32 stresses, 264 bytes).
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ProtocolPoint {
@@ -140,6 +178,23 @@ pub enum ProtocolPoint {
         time: f64,
         /// Samples over the creep.
         samples: u32,
+        /// Length of the recovery at `sigma_0 = 0` after it, if any.
+        #[serde(default)]
+        recovery: Option<f64>,
+    },
+    /// One direction of a stress sweep: a `Stress` stage per stress.
+    StressSweep {
+        /// Up or down.
+        direction: Direction,
+        /// The stresses in the order they run (increasing up, decreasing
+        /// down).
+        stresses: Stresses,
+        /// Length in time of each stage.
+        time_per_step: f64,
+        /// Samples per stage.
+        samples_per_step: u32,
+        /// Flow threshold on a stage's mean rate over its second half.
+        flow_threshold: f64,
     },
     /// Start-up of steady shear at the point's rate.
     Startup {
@@ -156,24 +211,53 @@ impl ProtocolPoint {
         match self {
             ProtocolPoint::Oscillation { .. } => "oscillation",
             ProtocolPoint::Creep { .. } => "creep",
+            ProtocolPoint::StressSweep { .. } => "stress_sweep",
             ProtocolPoint::Startup { .. } => "startup",
         }
     }
 
     /// The suffix of the point's id: `osc_g0.01_w0.00628_c4`,
-    /// `creep_sig0.001_t10000`, `startup_gd0.001_g2`.
+    /// `creep_sig0.001_t10000` (`..._r5000` with a recovery of 5000),
+    /// `sweep_up_sig1e-4to0.01_k5_t2000` (lowest and largest stress, their
+    /// number, the time per stage), `startup_gd0.001_g2`.
     pub fn id_suffix(&self, gammadot: f64) -> String {
-        match *self {
-            ProtocolPoint::Oscillation {
+        match self {
+            &ProtocolPoint::Oscillation {
                 amplitude,
                 omega,
                 cycles,
                 ..
             } => format!("osc_g{}_w{}_c{cycles}", num(amplitude), num(omega)),
-            ProtocolPoint::Creep { sigma0, time, .. } => {
-                format!("creep_sig{}_t{}", num(sigma0), num(time))
+            &ProtocolPoint::Creep {
+                sigma0,
+                time,
+                recovery,
+                ..
+            } => {
+                let base = format!("creep_sig{}_t{}", num(sigma0), num(time));
+                match recovery {
+                    Some(r) => format!("{base}_r{}", num(r)),
+                    None => base,
+                }
             }
-            ProtocolPoint::Startup { strain, .. } => {
+            ProtocolPoint::StressSweep {
+                direction,
+                stresses,
+                time_per_step,
+                ..
+            } => {
+                let lo = stresses.iter().copied().fold(f64::INFINITY, f64::min);
+                let hi = stresses.iter().copied().fold(0.0, f64::max);
+                format!(
+                    "sweep_{}_sig{}to{}_k{}_t{}",
+                    direction.name(),
+                    num(lo),
+                    num(hi),
+                    stresses.len(),
+                    num(*time_per_step)
+                )
+            }
+            &ProtocolPoint::Startup { strain, .. } => {
                 format!("startup_gd{}_g{}", num(gammadot), num(strain))
             }
         }
@@ -182,19 +266,36 @@ impl ProtocolPoint {
     /// Orders points of one `(phi, u, N, seed)`: by protocol, then by its
     /// parameters.
     pub(crate) fn cmp(&self, other: &Self) -> std::cmp::Ordering {
-        let key = |p: &Self| -> (u8, f64, f64) {
-            match *p {
-                ProtocolPoint::Oscillation {
+        let key = |p: &Self| -> (u8, f64, f64, f64) {
+            match p {
+                &ProtocolPoint::Oscillation {
                     amplitude, omega, ..
-                } => (0, omega, amplitude),
-                ProtocolPoint::Creep { sigma0, time, .. } => (1, sigma0, time),
-                ProtocolPoint::Startup { strain, .. } => (2, strain, 0.0),
+                } => (0, omega, amplitude, 0.0),
+                &ProtocolPoint::Creep {
+                    sigma0,
+                    time,
+                    recovery,
+                    ..
+                } => (1, sigma0, time, recovery.unwrap_or(-1.0)),
+                &ProtocolPoint::Startup { strain, .. } => (2, strain, 0.0, 0.0),
+                ProtocolPoint::StressSweep {
+                    direction,
+                    time_per_step,
+                    stresses,
+                    ..
+                } => (
+                    3,
+                    *time_per_step,
+                    stresses.len() as f64,
+                    f64::from(*direction as u8),
+                ),
             }
         };
         let (a, b) = (key(self), key(other));
         a.0.cmp(&b.0)
             .then(a.1.total_cmp(&b.1))
             .then(a.2.total_cmp(&b.2))
+            .then(a.3.total_cmp(&b.3))
     }
 
     /// The point's run file from `base` (with `phi, n, seed, u` set):
@@ -202,8 +303,13 @@ impl ProtocolPoint {
     /// `run.strain` the stage's length on the clock of `shear_rate`.
     pub(crate) fn apply(&self, c: &mut RunConfig, gammadot: f64) {
         let clock = c.shear_rate;
-        let (stage, time) = match *self {
-            ProtocolPoint::Oscillation {
+        let stress = |sigma0: f64, time: f64| Stage {
+            drive: Drive::Stress(sigma0),
+            strain: None,
+            time: Some(time),
+        };
+        let (stages, time) = match self {
+            &ProtocolPoint::Oscillation {
                 amplitude,
                 omega,
                 cycles,
@@ -213,43 +319,56 @@ impl ProtocolPoint {
                 let time = f64::from(cycles) * period;
                 c.run.sample_every = clock * period / f64::from(samples_per_cycle);
                 (
-                    Stage {
+                    vec![Stage {
                         drive: Drive::Oscillatory { amplitude, omega },
                         strain: None,
                         time: Some(time),
-                    },
+                    }],
                     time,
                 )
             }
-            ProtocolPoint::Creep {
+            &ProtocolPoint::Creep {
                 sigma0,
                 time,
                 samples,
+                recovery,
             } => {
                 c.run.sample_every = clock * time / f64::from(samples);
+                let mut stages = vec![stress(sigma0, time)];
+                if let Some(r) = recovery {
+                    stages.push(stress(0.0, r));
+                }
+                (stages, time + recovery.unwrap_or(0.0))
+            }
+            ProtocolPoint::StressSweep {
+                stresses,
+                time_per_step,
+                samples_per_step,
+                ..
+            } => {
+                c.run.sample_every = clock * time_per_step / f64::from(*samples_per_step);
                 (
-                    Stage {
-                        drive: Drive::Stress(sigma0),
-                        strain: None,
-                        time: Some(time),
-                    },
-                    time,
+                    stresses
+                        .iter()
+                        .map(|&s| stress(s, *time_per_step))
+                        .collect(),
+                    time_per_step * stresses.len() as f64,
                 )
             }
-            ProtocolPoint::Startup { strain, samples } => {
+            &ProtocolPoint::Startup { strain, samples } => {
                 c.shear_rate = gammadot;
                 c.run.sample_every = strain / f64::from(samples);
                 (
-                    Stage {
+                    vec![Stage {
                         drive: Drive::Rate(gammadot),
                         strain: Some(strain),
                         time: None,
-                    },
+                    }],
                     strain / gammadot,
                 )
             }
         };
-        c.stages = vec![stage];
+        c.stages = stages;
         c.run.strain = c.shear_rate * time;
         c.run.transient = 0.0;
     }
@@ -302,6 +421,7 @@ impl Protocol {
                 stresses,
                 time,
                 samples,
+                recovery,
             } => stresses
                 .iter()
                 .map(|&sigma0| {
@@ -311,10 +431,38 @@ impl Protocol {
                             sigma0,
                             time: *time,
                             samples: *samples,
+                            recovery: *recovery,
                         },
                     )
                 })
                 .collect(),
+            Protocol::StressSweep {
+                stresses,
+                time_per_step,
+                samples_per_step,
+                flow_threshold,
+            } => {
+                let mut up = stresses.clone();
+                up.sort_by(f64::total_cmp);
+                let mut down = up.clone();
+                down.reverse();
+                let (up, down) = (Stresses::new(&up), Stresses::new(&down));
+                [(Direction::Up, up), (Direction::Down, down)]
+                    .into_iter()
+                    .map(|(direction, stresses)| {
+                        (
+                            0.0,
+                            ProtocolPoint::StressSweep {
+                                direction,
+                                stresses,
+                                time_per_step: *time_per_step,
+                                samples_per_step: *samples_per_step,
+                                flow_threshold: *flow_threshold,
+                            },
+                        )
+                    })
+                    .collect()
+            }
             Protocol::Startup {
                 rates,
                 strain,
@@ -378,6 +526,34 @@ impl Protocol {
                 ))
             }
         };
+        let dt = campaign.base.integrator.dt;
+        let every_step = |name: &str, samples: u32, time: f64| {
+            if time / f64::from(samples) < dt {
+                Err(CampaignError::invalid(
+                    field(name),
+                    samples,
+                    format!(
+                        "at most time / dt = {:.0}: a sample at most every step",
+                        (time / dt).floor()
+                    ),
+                ))
+            } else {
+                Ok(())
+            }
+        };
+        let needs_inertia = |kind: &str| {
+            if campaign.base.box_inertia.is_none() {
+                Err(CampaignError::invalid(
+                    "base.box_inertia",
+                    "None",
+                    format!(
+                        "Some(mu) with {at}.protocol {kind}: the stress-controlled rate needs the box's inertia (docs/protocols.md has its stability limit)"
+                    ),
+                ))
+            } else {
+                Ok(())
+            }
+        };
         match self {
             Protocol::Amplitude {
                 omega,
@@ -419,7 +595,6 @@ impl Protocol {
                     ));
                 }
                 // A sample at most every step, a cycle at least 20 steps.
-                let dt = campaign.base.integrator.dt;
                 let steps = f64::from(*samples_per_cycle).max(20.0);
                 let fastest = TAU / (steps * dt);
                 let omegas: Vec<f64> = if sweep_amplitude {
@@ -454,30 +629,79 @@ impl Protocol {
                 stresses,
                 time,
                 samples,
+                recovery,
             } => {
                 list("stresses", stresses, "imposed shear stresses sigma_0")?;
                 positive("time", *time, "the length of each creep in time")?;
                 enough("samples", *samples, f64::from(*samples), "samples")?;
-                let dt = campaign.base.integrator.dt;
-                if *time / f64::from(*samples) < dt {
+                every_step("samples", *samples, *time)?;
+                if let Some(r) = *recovery {
+                    if !(r.is_finite() && r > 0.0) {
+                        return Err(CampaignError::invalid(
+                            field("recovery"),
+                            format!("Some({r})"),
+                            "None or Some(time) with a finite time > 0 (the length of the recovery at sigma_0 = 0)",
+                        ));
+                    }
+                    // The recovery is sampled as often as the creep.
+                    let in_recovery = f64::from(*samples) * r / *time;
+                    if in_recovery / 2.0 < 2.0 * blocks as f64 {
+                        return Err(CampaignError::invalid(
+                            field("recovery"),
+                            format!("Some({r})"),
+                            format!(
+                                "Some(time) with time >= {:.4e} = 4 base.run.blocks time / samples: the recovery, sampled as often as the creep, needs 2 samples per block in its second half (base.run.blocks = {blocks})",
+                                4.0 * blocks as f64 * *time / f64::from(*samples)
+                            ),
+                        ));
+                    }
+                }
+                needs_inertia("Creep")?;
+            }
+            Protocol::StressSweep {
+                stresses,
+                time_per_step: time,
+                samples_per_step: per_step,
+                flow_threshold: threshold,
+            } => {
+                list("stresses", stresses, "imposed shear stresses sigma_0")?;
+                if stresses.len() > MAX_SWEEP_STRESSES {
                     return Err(CampaignError::invalid(
-                        field("samples"),
-                        samples,
+                        field("stresses"),
+                        format!("{} stresses", stresses.len()),
+                        format!("at most {MAX_SWEEP_STRESSES} stresses (one stage each)"),
+                    ));
+                }
+                let mut sorted = stresses.clone();
+                sorted.sort_by(f64::total_cmp);
+                if let Some(w) = sorted.windows(2).find(|w| w[0] == w[1]) {
+                    return Err(CampaignError::invalid(
+                        field("stresses"),
+                        format!("{stresses:?}"),
                         format!(
-                            "at most time / dt = {:.0}: a sample at most every step",
-                            (*time / dt).floor()
+                            "distinct stresses (sigma_0 = {} appears twice): each is one stage of the sweep",
+                            w[0]
                         ),
                     ));
                 }
-                if campaign.base.box_inertia.is_none() {
-                    return Err(CampaignError::invalid(
-                        "base.box_inertia",
-                        "None",
-                        format!(
-                            "Some(mu) with {at}.protocol Creep: the stress-controlled rate needs the box's inertia (docs/protocols.md has its stability limit)"
-                        ),
-                    ));
-                }
+                positive(
+                    "time_per_step",
+                    *time,
+                    "the length in time of each stage of the sweep",
+                )?;
+                positive(
+                    "flow_threshold",
+                    *threshold,
+                    "the mean rate over a stage's second half above which it flows, 1/time",
+                )?;
+                enough(
+                    "samples_per_step",
+                    *per_step,
+                    f64::from(*per_step),
+                    "samples_per_step",
+                )?;
+                every_step("samples_per_step", *per_step, *time)?;
+                needs_inertia("StressSweep")?;
             }
             Protocol::Startup {
                 rates,
@@ -487,7 +711,6 @@ impl Protocol {
                 list("rates", rates, "shear rates gammadot")?;
                 positive("strain", *strain, "the strain of each start-up")?;
                 enough("samples", *samples, f64::from(*samples), "samples")?;
-                let dt = campaign.base.integrator.dt;
                 let fastest = rates.iter().copied().fold(0.0, f64::max);
                 if *strain / f64::from(*samples) < fastest * dt * (1.0 - 1e-9) {
                     return Err(CampaignError::invalid(

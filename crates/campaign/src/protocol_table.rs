@@ -16,12 +16,25 @@
 //! start-up's `peak_stress, strain_at_peak, steady_stress` and, over the
 //! seeds of its `(phi, u, N, gammadot)`, `seeds, peak_stress_mean,
 //! peak_stress_err, strain_at_peak_mean, strain_at_peak_err` (standard
-//! errors of the mean over seeds; 0 for one seed); then `sigma, z` (means
-//! over the stage's second half), `wall_seconds, steps, id`.
+//! errors of the mean over seeds; 0 for one seed); a creep's `recovery`
+//! (its length), `recovered_strain` (strain at the end of the creep minus
+//! strain at the end of the recovery) and `recoverable_fraction`
+//! (`recovered_strain / creep_strain`); a stress sweep's (`stress_sweep`,
+//! one row a stage, all with the run's id) `direction` (`up`, `down`),
+//! `stage`, `sigma0` and the creep columns of the stage, `flows` (its
+//! mean rate over its second half above the sweep's `flow_threshold`),
+//! `yield_stress` (up: the static yield stress, the lowest stress from
+//! which on every stage flows; down: the dynamic one, the lowest stress
+//! that flows before the first arrest; `rheo_models::oscillatory::
+//! yield_stresses`) and `arrest_stress` (the neighbouring stress that
+//! arrests: the yield stress lies in `(arrest_stress, yield_stress]`);
+//! then `sigma, z` (means over the stage's second half; a sweep's `z` is
+//! its last stage's), `wall_seconds, steps, id`.
 
 use crate::error::CampaignError;
 use crate::plan::PlannedPoint;
-use crate::protocol::ProtocolPoint;
+use crate::protocol::{Direction, ProtocolPoint};
+use rheo_models::oscillatory::{SweepStep, yield_stresses};
 use rheodisk::run::Summary;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -30,7 +43,7 @@ use std::path::Path;
 pub const PROTOCOL_TABLE_FILE: &str = "protocols.csv";
 
 /// One row of the protocol table.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct ProtocolRow {
     /// Packing fraction.
     pub phi: f64,
@@ -93,6 +106,24 @@ pub struct ProtocolRow {
     pub strain_at_peak_mean: Option<f64>,
     /// Its standard error over seeds.
     pub strain_at_peak_err: Option<f64>,
+    /// Length of the recovery at `sigma_0 = 0` after a creep.
+    pub recovery: Option<f64>,
+    /// Strain at the end of the creep minus strain at the end of the
+    /// recovery.
+    pub recovered_strain: Option<f64>,
+    /// `recovered_strain / creep_strain`.
+    pub recoverable_fraction: Option<f64>,
+    /// Direction of a stress sweep, `up` or `down`.
+    pub direction: Option<String>,
+    /// Index of the stress sweep's stage in its run.
+    pub stage: Option<usize>,
+    /// Whether the stage flows (mean rate over its second half above the
+    /// sweep's threshold).
+    pub flows: Option<bool>,
+    /// The sweep's yield stress: static (up) or dynamic (down).
+    pub yield_stress: Option<f64>,
+    /// The stress next to it that arrests (the bracket's lower end).
+    pub arrest_stress: Option<f64>,
     /// Mean shear stress over the stage's second half.
     pub sigma: f64,
     /// Mean coordination number over the stage's second half.
@@ -106,7 +137,7 @@ pub struct ProtocolRow {
 }
 
 /// Column names, in order.
-pub const PROTOCOL_COLUMNS: [&str; 35] = [
+pub const PROTOCOL_COLUMNS: [&str; 43] = [
     "phi",
     "u",
     "N",
@@ -137,6 +168,14 @@ pub const PROTOCOL_COLUMNS: [&str; 35] = [
     "peak_stress_err",
     "strain_at_peak_mean",
     "strain_at_peak_err",
+    "recovery",
+    "recovered_strain",
+    "recoverable_fraction",
+    "direction",
+    "stage",
+    "flows",
+    "yield_stress",
+    "arrest_stress",
     "sigma",
     "z",
     "wall_seconds",
@@ -145,11 +184,60 @@ pub const PROTOCOL_COLUMNS: [&str; 35] = [
 ];
 
 impl ProtocolRow {
-    /// The row of a finished protocol point (without the columns over
+    /// The rows of a finished protocol point: one, or one a stage for a
+    /// stress sweep (without the columns over several points:
+    /// [`fill_groups`] sets those). Empty for a steady-shear point.
+    pub fn rows(point: &PlannedPoint, s: &Summary) -> Vec<Self> {
+        let Some(row) = Self::new(point, s) else {
+            return Vec::new();
+        };
+        let Some(ProtocolPoint::StressSweep {
+            direction,
+            flow_threshold,
+            ..
+        }) = &point.protocol
+        else {
+            return vec![row];
+        };
+        let steps: Vec<SweepStep> = s
+            .stages
+            .iter()
+            .filter_map(|st| {
+                Some(SweepStep {
+                    sigma0: st.sigma0?,
+                    rate: st.creep?.rate,
+                })
+            })
+            .collect();
+        let (yield_stress, arrest_stress) = sweep_yield(*direction, &steps, *flow_threshold);
+        s.stages
+            .iter()
+            .map(|st| {
+                let mut r = row.clone();
+                r.direction = Some(direction.name().to_owned());
+                r.stage = Some(st.index);
+                r.sigma0 = st.sigma0;
+                r.sigma = st.sigma;
+                if let Some(c) = st.creep {
+                    r.creep_strain = Some(c.strain);
+                    r.compliance = c.compliance;
+                    r.creep_rate = Some(c.rate);
+                    r.final_rate = Some(c.final_rate);
+                    r.flows = Some(c.rate.abs() > *flow_threshold);
+                }
+                r.yield_stress = yield_stress;
+                r.arrest_stress = arrest_stress;
+                r
+            })
+            .collect()
+    }
+
+    /// The row of a finished protocol point (a stress sweep's without its
+    /// stages: [`ProtocolRow::rows`] has those; without the columns over
     /// several points: [`fill_groups`] sets those). `None` for a
     /// steady-shear point.
     pub fn new(point: &PlannedPoint, s: &Summary) -> Option<Self> {
-        let proto = point.protocol?;
+        let proto = point.protocol.as_ref()?;
         let stage = s.stages.first();
         let mut row = Self {
             phi: point.point.phi,
@@ -182,13 +270,21 @@ impl ProtocolRow {
             peak_stress_err: None,
             strain_at_peak_mean: None,
             strain_at_peak_err: None,
+            recovery: None,
+            recovered_strain: None,
+            recoverable_fraction: None,
+            direction: None,
+            stage: None,
+            flows: None,
+            yield_stress: None,
+            arrest_stress: None,
             sigma: stage.map_or(s.sigma.mean, |st| st.sigma),
             z: s.z.mean,
             wall_seconds: s.wall_seconds,
             steps: s.steps,
             id: point.id.clone(),
         };
-        match proto {
+        match *proto {
             ProtocolPoint::Oscillation {
                 amplitude,
                 omega,
@@ -208,7 +304,9 @@ impl ProtocolRow {
                     row.work_over_dissipated = Some(o.work.mean / o.dissipated.mean);
                 }
             }
-            ProtocolPoint::Creep { sigma0, .. } => {
+            ProtocolPoint::Creep {
+                sigma0, recovery, ..
+            } => {
                 row.sigma0 = Some(sigma0);
                 if let Some(c) = stage.and_then(|st| st.creep) {
                     row.creep_strain = Some(c.strain);
@@ -216,7 +314,17 @@ impl ProtocolRow {
                     row.creep_rate = Some(c.rate);
                     row.final_rate = Some(c.final_rate);
                 }
+                row.recovery = recovery;
+                if let (Some(_), Some(creep), Some(rec)) = (recovery, stage, s.stages.get(1)) {
+                    let recovered = creep.end_strain - rec.end_strain;
+                    row.recovered_strain = Some(recovered);
+                    row.recoverable_fraction = row
+                        .creep_strain
+                        .filter(|&g| g != 0.0)
+                        .map(|g| recovered / g);
+                }
             }
+            ProtocolPoint::StressSweep { .. } => {}
             ProtocolPoint::Startup { .. } => {
                 row.gammadot = Some(point.point.gammadot);
                 if let Some(o) = stage.and_then(|st| st.startup) {
@@ -227,6 +335,47 @@ impl ProtocolRow {
             }
         }
         Some(row)
+    }
+}
+
+/// A stress sweep's yield stress and the neighbouring stress that arrests:
+/// up, the static yield stress (the lowest stress from which on every stage
+/// flows) and the stage below it; down, the dynamic one (the lowest stress
+/// that flows before the first arrest) and that arrest
+/// (`rheo_models::oscillatory::yield_stresses`; a stage flows when its mean
+/// rate over its second half exceeds `threshold`). `steps` are in the order
+/// they ran.
+pub fn sweep_yield(
+    direction: Direction,
+    steps: &[SweepStep],
+    threshold: f64,
+) -> (Option<f64>, Option<f64>) {
+    match direction {
+        Direction::Up => {
+            let (yield_stress, _) = yield_stresses(steps, &[], threshold);
+            let arrest = yield_stress.and_then(|y| {
+                let k = steps.iter().position(|s| s.sigma0 == y)?;
+                k.checked_sub(1).map(|j| steps[j].sigma0)
+            });
+            (yield_stress, arrest)
+        }
+        Direction::Down => {
+            let (_, yield_stress) = yield_stresses(&[], steps, threshold);
+            let arrest = yield_stress.and_then(|y| {
+                let k = steps.iter().position(|s| s.sigma0 == y)?;
+                steps.get(k + 1).map(|s| s.sigma0)
+            });
+            (yield_stress, arrest)
+        }
+    }
+}
+
+impl ProtocolRow {
+    /// Whether `other` is at the same `(phi, u, N, seed)` (same bits).
+    pub fn same_state(&self, other: &ProtocolRow) -> bool {
+        self.phi.to_bits() == other.phi.to_bits()
+            && self.u.to_bits() == other.u.to_bits()
+            && (self.n, self.seed) == (other.n, other.seed)
     }
 }
 
@@ -384,6 +533,7 @@ mod tests {
             wall_seconds: 1.0,
             steps: 10,
             id: format!("osc{amplitude}"),
+            ..ProtocolRow::default()
         }
     }
 

@@ -18,7 +18,8 @@
 //! ```
 //!
 //! Beside `grids`, `protocols: [..]` lists grids of rheometer protocols
-//! (amplitude and frequency sweeps, creep, start-up; [`crate::protocol`]);
+//! (amplitude and frequency sweeps, creep and recovery, stress sweeps,
+//! start-up; [`crate::protocol`]);
 //! a campaign may have either or both.
 //!
 //! The state points are the union of the grids (each grid a Cartesian

@@ -235,9 +235,10 @@ pub fn collect_all(
             path: path.clone(),
             message: e.to_string(),
         })?;
-        match ProtocolRow::new(p, &s) {
-            Some(row) => protocol_rows.push(row),
-            None => rows.push(TableRow::new(p, &s)),
+        if p.protocol.is_some() {
+            protocol_rows.extend(ProtocolRow::rows(p, &s));
+        } else {
+            rows.push(TableRow::new(p, &s));
         }
     }
     table::write(&dir.join(TABLE_FILE), &rows)?;

@@ -331,3 +331,258 @@ fn creep_and_start_up_points_table_their_summaries_and_seed_averages() {
     assert!(creeps[0].final_rate.unwrap().abs() < 1e-6);
     assert!(creeps[1].final_rate.unwrap() > 1e-5);
 }
+
+// Stress sweeps and creep recovery: a sweep plans one run per direction
+// with its stages in order; a tiny sweep of a jammed attractive packing
+// arrests at its smallest stress and flows at its largest both ways, its
+// table's yield stresses bracketed by the stages' verdicts and its rows the
+// run's summary; a creep's recovered strain is the time series' strain
+// difference and an arrested creep recovers elastically, a flowing one
+// little.
+
+fn summary(dir: &Path, id: &str) -> rheodisk::run::Summary {
+    let path = sweep::point_dir(dir, id).join("summary.json");
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+const STRESS_SWEEP: &str = r#"(
+    name: "sweep",
+    base: (potential: HarmonicAttractive(u: 2e-3, eps: 1.0), box_inertia: Some(2.0),
+           run: (blocks: 4)),
+    grids: [(phi: [0.82], n: [64], gammadot: [1e-2])],
+    protocols: [(phi: [0.82], n: [256], seeds: [1],
+        protocol: StressSweep(stresses: [1e-3, 1e-4, 1e-2], time_per_step: 2000.0,
+                              samples_per_step: 40))],
+)"#;
+
+#[test]
+fn a_stress_sweep_plans_one_run_per_direction_with_its_stages_in_order() {
+    let plan = Plan::new(&Campaign::from_ron(STRESS_SWEEP).unwrap()).unwrap();
+    let sweeps: Vec<&PlannedPoint> = plan.points().filter(|p| p.protocol.is_some()).collect();
+    assert_eq!(sweeps.len(), 2, "one run per direction");
+    for (p, direction, order) in [
+        (
+            sweeps[0],
+            rheodisk_campaign::Direction::Up,
+            [1e-4, 1e-3, 1e-2],
+        ),
+        (
+            sweeps[1],
+            rheodisk_campaign::Direction::Down,
+            [1e-2, 1e-3, 1e-4],
+        ),
+    ] {
+        assert_eq!(p.previous, None, "each direction from a fresh packing");
+        assert_eq!(
+            p.protocol,
+            Some(ProtocolPoint::StressSweep {
+                direction,
+                stresses: rheodisk_campaign::protocol::Stresses::new(&order),
+                time_per_step: 2000.0,
+                samples_per_step: 40,
+                flow_threshold: 1e-6,
+            })
+        );
+        let stages: Vec<Stage> = order
+            .iter()
+            .map(|&s| Stage {
+                drive: Drive::Stress(s),
+                strain: None,
+                time: Some(2000.0),
+            })
+            .collect();
+        assert_eq!(p.config.stages, stages);
+        // 3 stages of 2000 / dt steps, 40 samples each.
+        let c = &p.config;
+        assert_eq!(p.steps(), 3 * (2000.0 / c.integrator.dt).round() as u64);
+        let per_stage = 2000.0 / (c.steps_per_sample() as f64 * c.integrator.dt);
+        assert!((per_stage - 40.0).abs() < 1.0, "{per_stage}");
+        assert_eq!(p.statepoint_json()["chain"], serde_json::json!(p.id));
+    }
+    assert_eq!(
+        sweeps[0].id,
+        "phi0.82_u0.002_N256_s1_sweep_up_sig1e-4to0.01_k3_t2000"
+    );
+    assert_eq!(
+        sweeps[1].id,
+        "phi0.82_u0.002_N256_s1_sweep_down_sig1e-4to0.01_k3_t2000"
+    );
+    // The same ids on every planning; the steady-shear grid as without it.
+    let again = Plan::new(&Campaign::from_ron(STRESS_SWEEP).unwrap()).unwrap();
+    let ids = |p: &Plan| p.points().map(|q| q.id.clone()).collect::<Vec<_>>();
+    assert_eq!(ids(&plan), ids(&again));
+    let steady = Campaign::from_ron(
+        r#"(base: (potential: HarmonicAttractive(u: 2e-3, eps: 1.0), box_inertia: Some(2.0),
+                   run: (blocks: 4)),
+            grids: [(phi: [0.82], n: [64], gammadot: [1e-2])])"#,
+    )
+    .unwrap();
+    let steady = Plan::new(&steady).unwrap();
+    assert_eq!(plan.chains[..1], steady.chains[..]);
+    // A creep without recovery plans exactly one stage, with it two.
+    let creep = |recovery: &str| {
+        let c = Campaign::from_ron(&format!(
+            r#"(base: (box_inertia: Some(2.0), run: (blocks: 2)),
+                protocols: [(n: [64], protocol: Creep(stresses: [1e-3], time: 1000.0,
+                                                      samples: 50{recovery}))])"#
+        ))
+        .unwrap();
+        Plan::new(&c).unwrap().points().next().unwrap().clone()
+    };
+    let plain = creep("");
+    assert_eq!(plain.config.stages.len(), 1);
+    assert!(plain.id.ends_with("_creep_sig0.001_t1000"), "{}", plain.id);
+    let recovered = creep(", recovery: Some(500.0)");
+    assert!(recovered.id.ends_with("_creep_sig0.001_t1000_r500"));
+    assert_eq!(
+        recovered.config.stages,
+        vec![
+            Stage {
+                drive: Drive::Stress(1e-3),
+                strain: None,
+                time: Some(1000.0)
+            },
+            Stage {
+                drive: Drive::Stress(0.0),
+                strain: None,
+                time: Some(500.0)
+            },
+        ]
+    );
+}
+
+#[test]
+fn a_tiny_stress_sweep_and_creep_recovery_run_and_table_their_stages() {
+    let plan = Plan::new(&data("tiny_sweep_recovery.ron")).unwrap();
+    assert_eq!(plan.points().count(), 2 + 3);
+    let dir = fresh_dir("protocol-sweep-recovery");
+    sweep::sweep(&plan, &dir, 2, &()).unwrap();
+    let rows = protocol_table::read(&dir.join(PROTOCOL_TABLE_FILE)).unwrap();
+    let sweeps: Vec<&ProtocolRow> = rows
+        .iter()
+        .filter(|r| r.protocol == "stress_sweep")
+        .collect();
+    assert_eq!(sweeps.len(), 2 * 3, "a row a stage");
+    for direction in ["up", "down"] {
+        let of: Vec<&&ProtocolRow> = sweeps
+            .iter()
+            .filter(|r| r.direction.as_deref() == Some(direction))
+            .collect();
+        let s = summary(&dir, &of[0].id);
+        assert_eq!(s.stages.len(), 3);
+        // The rows are the run's stages, in the order they ran.
+        for (r, st) in of.iter().zip(&s.stages) {
+            let c = st.creep.unwrap();
+            assert_eq!(r.stage, Some(st.index));
+            assert_eq!(r.sigma0, st.sigma0);
+            assert_eq!(r.creep_rate, Some(c.rate));
+            assert_eq!(r.creep_strain, Some(c.strain));
+            assert_eq!(r.sigma, st.sigma);
+            assert_eq!(r.flows, Some(c.rate.abs() > 1e-6));
+        }
+        let sigma: Vec<f64> = of.iter().map(|r| r.sigma0.unwrap()).collect();
+        let expected = if direction == "up" {
+            [1e-5, 1e-3, 5e-2]
+        } else {
+            [5e-2, 1e-3, 1e-5]
+        };
+        assert_eq!(sigma, expected);
+        eprintln!(
+            "{direction}: rates {:?}, yield {:?}, arrest {:?}",
+            of.iter().map(|r| r.creep_rate).collect::<Vec<_>>(),
+            of[0].yield_stress,
+            of[0].arrest_stress
+        );
+        // The smallest stress arrests, the largest flows.
+        let at = |x: f64| of.iter().find(|r| r.sigma0 == Some(x)).unwrap();
+        assert_eq!(at(1e-5).flows, Some(false), "{direction}");
+        assert_eq!(at(5e-2).flows, Some(true), "{direction}");
+        // The yield stress flows, its bracket arrests, and they are
+        // neighbours in stress.
+        let y = of[0].yield_stress.expect("a yield stress");
+        let a = of[0].arrest_stress.expect("an arrest below it");
+        assert!(of.iter().all(|r| r.yield_stress == Some(y)));
+        assert!(a < y);
+        assert_eq!(at(y).flows, Some(true));
+        assert_eq!(at(a).flows, Some(false));
+        let mut sorted = sigma.clone();
+        sorted.sort_by(f64::total_cmp);
+        let k = sorted.iter().position(|&x| x == y).unwrap();
+        assert_eq!(sorted[k - 1], a);
+        if direction == "up" {
+            // Static: every stage from it on flows.
+            assert!(
+                of.iter()
+                    .filter(|r| r.sigma0.unwrap() >= y)
+                    .all(|r| r.flows == Some(true))
+            );
+        } else {
+            // Dynamic: every stage before the first arrest flows.
+            assert!(
+                of.iter()
+                    .filter(|r| r.sigma0.unwrap() > a)
+                    .all(|r| r.flows == Some(true))
+            );
+        }
+    }
+    // Creep recovery: the recovered strain is the strain difference of the
+    // time series between the ends of the creep and of the recovery.
+    let creeps: Vec<&ProtocolRow> = rows.iter().filter(|r| r.protocol == "creep").collect();
+    assert_eq!(creeps.len(), 3);
+    for r in &creeps {
+        assert_eq!(r.recovery, Some(2000.0));
+        let s = summary(&dir, &r.id);
+        let samples =
+            std::fs::read_to_string(sweep::point_dir(&dir, &r.id).join("timeseries.csv")).unwrap();
+        let (end_creep, end_recovery) = strain_at_stage_ends(&samples);
+        let recovered = r.recovered_strain.unwrap();
+        assert!(
+            (recovered - (end_creep - end_recovery)).abs() <= 1e-12 * end_creep.abs().max(1e-12),
+            "{recovered} vs {end_creep} - {end_recovery}"
+        );
+        assert_eq!(r.creep_strain, Some(s.stages[0].creep.unwrap().strain));
+        let fraction = r.recoverable_fraction.unwrap();
+        assert_eq!(fraction, recovered / r.creep_strain.unwrap());
+        eprintln!(
+            "creep sigma0 {:?}: strain {:?}, recovered {recovered}, fraction {fraction}",
+            r.sigma0, r.creep_strain
+        );
+    }
+    let at = |x: f64| *creeps.iter().find(|r| r.sigma0 == Some(x)).unwrap();
+    let (small, arrested, flowing) = (at(5e-4), at(1e-3), at(5e-2));
+    assert!(small.final_rate.unwrap().abs() < 1e-6);
+    assert!(arrested.final_rate.unwrap().abs() < 1e-6);
+    assert!(flowing.final_rate.unwrap() > 1e-5);
+    // An arrested creep recovers elastically: the strain it gives back is
+    // sigma_0 / G, proportional to sigma_0. (Its creep strain also holds
+    // the relaxation of the packing's residual shear stress, so the
+    // fraction is near 1 only for sigma_0 well above that stress.)
+    let ratio = arrested.recovered_strain.unwrap() / small.recovered_strain.unwrap();
+    assert!(small.recovered_strain.unwrap() > 0.0);
+    assert!((ratio - 2.0).abs() < 0.3, "elastic recovery ratio {ratio}");
+    // A flowing creep recovers little of its strain.
+    assert!(
+        flowing.recoverable_fraction.unwrap().abs() < 0.1,
+        "a flowing creep recovers little"
+    );
+}
+
+/// The strain of the last sample of stage 0 and of the last sample of the
+/// run, from `timeseries.csv` (its `stage` and `strain` columns).
+fn strain_at_stage_ends(csv: &str) -> (f64, f64) {
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|&h| h == name).unwrap();
+    let (stage, strain) = (col("stage"), col("strain"));
+    let mut end_creep = f64::NAN;
+    let mut last = f64::NAN;
+    for line in lines {
+        let f: Vec<&str> = line.split(',').collect();
+        let g: f64 = f[strain].parse().unwrap();
+        if f[stage] == "0" {
+            end_creep = g;
+        }
+        last = g;
+    }
+    (end_creep, last)
+}

@@ -37,6 +37,7 @@ pub mod paint;
 pub mod plot;
 pub mod rheometer;
 pub mod rheometer_runs;
+pub mod rheometer_sweeps;
 pub mod runs;
 pub mod stress;
 pub mod text;

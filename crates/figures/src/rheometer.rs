@@ -8,6 +8,7 @@
 //! | `figR3_lissajous` | the last cycle of a few amplitudes of one sweep: `sigma / max|sigma|` against `gamma / gamma_0` (elastic) and against `gammadot / (gamma_0 omega)` (viscous) |
 //! | `figR4_creep` | `J(t) = gamma(t) / sigma_0` against `t` (log-log), a curve per `sigma_0`, each labelled arrest or flow by its final rate against [`FLOW_RATE`] |
 //! | `figR5_startup` | the start-up stress against strain, averaged sample by sample over the seeds, with the seed-averaged peak and the steady stress |
+//! | `figR6_stress_sweeps` | the stress sweeps up and down: each stage's mean rate against its stress (log-log), arrested stages at a floor, the static and dynamic yield stresses, the campaign's flow curve at the same `(phi, u)` (drawn only with stress sweeps in the table) |
 //!
 //! A sweep needs 2 or more points; a figure without its points is skipped
 //! with a reason. The numbers drawn go to [`RHEOMETER_FILE`].
@@ -21,6 +22,7 @@ use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
 
 pub use crate::rheometer_runs::FLOW_RATE;
+pub use crate::rheometer_sweeps::SWEEP_FIGURE;
 
 /// Stems of the rheometer figures, in order.
 pub const FIGURES: [&str; 5] = [
@@ -247,7 +249,9 @@ fn moduli_figure(rows: &[ProtocolRow], by_amplitude: bool, notes: &mut Vec<Strin
 
 /// Draws the rheometer figures that `rows` (and the point folders under
 /// `workspace`, for figures R3-R5) allow into `out` (created if needed);
-/// writes [`RHEOMETER_FILE`] there.
+/// writes [`RHEOMETER_FILE`] there. With stress sweeps in `rows` it draws
+/// [`SWEEP_FIGURE`] too, with the flow curve of the campaign's `table.csv`
+/// beside `workspace` when there is one.
 pub fn draw_rheometer_figures(
     rows: &[ProtocolRow],
     workspace: Option<&Path>,
@@ -284,6 +288,19 @@ pub fn draw_rheometer_figures(
             ),
         ),
     ];
+    let mut figures = figures;
+    if rows.iter().any(|r| r.protocol == "stress_sweep") {
+        let table = workspace
+            .and_then(Path::parent)
+            .map(|d| d.join(rheodisk_campaign::table::TABLE_FILE))
+            .filter(|p| p.exists())
+            .and_then(|p| rheodisk_campaign::table::read(&p).ok())
+            .unwrap_or_default();
+        figures.push((
+            SWEEP_FIGURE,
+            crate::rheometer_sweeps::stress_sweeps(rows, &table),
+        ));
+    }
     let mut drawn = Vec::new();
     let mut skipped = Vec::new();
     let mut numbers = serde_json::Map::new();

@@ -182,7 +182,10 @@ pub(crate) fn lissajous(rows: &[ProtocolRow], workspace: &Path) -> PanelFigure {
 }
 
 /// Figure R4: the creep rows of the `(phi, u, N, seed)` with the most
-/// stresses; `J(t) = gamma(t) / sigma_0`.
+/// stresses; `J(t) = gamma(t) / sigma_0`; with recoveries a second panel,
+/// the strain of each creep-and-recovery point over its strain at the end
+/// of the creep against time (1 at the end of the creep, `1 -
+/// recoverable_fraction` at the end of the recovery).
 pub(crate) fn creep(rows: &[ProtocolRow], workspace: &Path) -> PanelFigure {
     let creeps: Vec<&ProtocolRow> = rows
         .iter()
@@ -243,6 +246,44 @@ pub(crate) fn creep(rows: &[ProtocolRow], workspace: &Path) -> PanelFigure {
         .filter(|r| r.final_rate.is_some_and(|f| f > FLOW_RATE))
         .filter_map(|r| r.sigma0)
         .fold(None, |m: Option<f64>, s| Some(m.map_or(s, |m| m.min(s))));
+    let mut recovery_lines = Vec::new();
+    for (i, r) in set.iter().enumerate() {
+        if r.recovery.is_none() {
+            continue;
+        }
+        let ts = timeseries(workspace, &r.id)?;
+        let col = |name: &str| ts.column(name).map_err(|e| e.to_string());
+        let (t, g, stage) = (col("time")?, col("strain")?, col("stage")?);
+        let g0 = g.first().copied().unwrap_or(0.0);
+        // Strain at the creep's (stage 0's) last sample.
+        let end = g
+            .iter()
+            .zip(&stage)
+            .filter(|&(_, &st)| st == 0.0)
+            .map(|(&g, _)| g)
+            .next_back()
+            .unwrap_or(g0);
+        if end == g0 {
+            continue;
+        }
+        recovery_lines.push(Line {
+            label: Some(format!(
+                "σ_0 = {}: recovers {}",
+                label_num(r.sigma0.unwrap_or(f64::NAN)),
+                r.recoverable_fraction.map_or("?".into(), sig)
+            )),
+            color: Some(i),
+            stroke: Stroke::Solid,
+            points: t
+                .iter()
+                .zip(&g)
+                .map(|(&t, &g)| (t, (g - g0) / (end - g0)))
+                .collect(),
+            name: format!("recovery sigma0 = {}", num(r.sigma0.unwrap_or(f64::NAN))),
+            kind: LineKind::Trace,
+            flag: None,
+        });
+    }
     let plot = Plot {
         title: format!("flow: final rate > {}", label_num(FLOW_RATE)),
         x_label: "time t / (m d_s^2 / ε)^{1/2}".into(),
@@ -259,7 +300,18 @@ pub(crate) fn creep(rows: &[ProtocolRow], workspace: &Path) -> PanelFigure {
             label_num(first.u),
             first.n
         ),
-        vec![plot],
+        if recovery_lines.is_empty() {
+            vec![plot]
+        } else {
+            let recovery = Plot {
+                title: "creep then recovery at σ_0 = 0".into(),
+                x_label: "time t / (m d_s^2 / ε)^{1/2}".into(),
+                y_label: "strain over the creep's, (γ(t) − γ(0)) / (γ(t_c) − γ(0))".into(),
+                lines: recovery_lines,
+                ..Plot::default()
+            };
+            vec![plot, recovery]
+        },
         json!({ "flow_rate": FLOW_RATE, "creeps": numbers,
                 "largest_arresting_sigma0": arrest, "smallest_flowing_sigma0": flow }),
     ))

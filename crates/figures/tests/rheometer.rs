@@ -285,3 +285,120 @@ fn without_protocol_rows_every_rheometer_figure_is_skipped() {
         assert!(!out.join(s.name).with_extension("png").exists());
     }
 }
+
+/// A stress sweep up and down of a jammed attractive packing beside a
+/// rate-controlled flow curve at the same `(phi, u)`, and a creep pair with
+/// recovery; N = 64, the base of [`CAMPAIGN`].
+fn sweeps_campaign() -> String {
+    let base = CAMPAIGN.split("    protocols: [").next().unwrap();
+    format!(
+        r#"{base}
+    grids: [(phi: [0.9], n: [64], seeds: [2], gammadot: [1e-2, 1e-3])],
+    strain: [(min_rate: 0.0, strain: 1.0, transient: 0.5)],
+    protocols: [
+        (phi: [0.9], n: [64], seeds: [2],
+         protocol: StressSweep(stresses: [1e-5, 1e-3, 5e-2], time_per_step: 1000.0,
+                               samples_per_step: 50)),
+        (phi: [0.9], n: [64], seeds: [2],
+         protocol: Creep(stresses: [1e-3, 5e-2], time: 1000.0, samples: 100,
+                         recovery: Some(1000.0))),
+    ],
+)"#
+    )
+}
+
+#[test]
+fn the_stress_sweep_figure_holds_the_table_and_the_flow_curve() {
+    use rheodisk_figures::rheometer::SWEEP_FIGURE;
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("rheometer-sweeps");
+    let _ = std::fs::remove_dir_all(&dir);
+    let plan = Plan::new(&Campaign::from_ron(&sweeps_campaign()).unwrap()).unwrap();
+    sweep::sweep(&plan, &dir, 2, &()).unwrap();
+    let rows = protocol_table::read(&dir.join(PROTOCOL_TABLE_FILE)).unwrap();
+    let out = dir.join("figures");
+    let report = draw_rheometer_figures(&rows, Some(&dir.join("workspace")), &out).unwrap();
+    assert!(
+        report.drawn.iter().any(|d| d.name == SWEEP_FIGURE),
+        "skipped: {:?}",
+        report.skipped
+    );
+    let drawn = csv_rows(&out.join(SWEEP_FIGURE).with_extension("csv"));
+    let numbers: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join(RHEOMETER_FILE)).unwrap()).unwrap();
+    let floor = numbers[SWEEP_FIGURE]["floor"].as_f64().unwrap();
+    for direction in ["up", "down"] {
+        let of: Vec<&ProtocolRow> = rows
+            .iter()
+            .filter(|r| r.direction.as_deref() == Some(direction))
+            .collect();
+        assert_eq!(of.len(), 3);
+        let series = |name: &str| -> Vec<(f64, f64)> {
+            drawn
+                .iter()
+                .filter(|d| d.1 == name)
+                .map(|d| (d.3, d.4))
+                .collect()
+        };
+        let flows: Vec<(f64, f64)> = of
+            .iter()
+            .filter(|r| r.flows == Some(true))
+            .map(|r| (r.sigma0.unwrap(), r.creep_rate.unwrap()))
+            .collect();
+        let arrests: Vec<(f64, f64)> = of
+            .iter()
+            .filter(|r| r.flows == Some(false))
+            .map(|r| (r.sigma0.unwrap(), floor))
+            .collect();
+        assert!(!flows.is_empty() && !arrests.is_empty(), "{direction}");
+        assert_eq!(series(&format!("{direction}: flows")), flows);
+        assert_eq!(
+            series(&format!("{direction}: arrests (drawn at the floor)")),
+            arrests
+        );
+        // The yield stress is marked where the table has it.
+        let name = if direction == "up" {
+            "static yield stress"
+        } else {
+            "dynamic yield stress"
+        };
+        let y = of[0].yield_stress.unwrap();
+        assert!(series(name).iter().all(|p| p.0 == y), "{name}");
+        assert_eq!(series(name).len(), 2);
+    }
+    // The flow curve: the steady-shear table's (sigma, gammadot).
+    let table = rheodisk_campaign::table::read(&dir.join("table.csv")).unwrap();
+    assert_eq!(table.len(), 2);
+    let curve: Vec<(f64, f64)> = table.iter().map(|r| (r.sigma, r.gammadot)).collect();
+    let mut drawn_curve: Vec<(f64, f64)> = drawn
+        .iter()
+        .filter(|d| d.1.starts_with("flow curve"))
+        .map(|d| (d.3, d.4))
+        .collect();
+    drawn_curve.sort_by(|a, b| b.1.total_cmp(&a.1));
+    let mut expected = curve.clone();
+    expected.sort_by(|a, b| b.1.total_cmp(&a.1));
+    assert_eq!(drawn_curve, expected);
+    redraws(&out.join(SWEEP_FIGURE).with_extension("py"));
+    // figR4's recovery panel: each creep's strain over its strain at the
+    // end of the creep ends at 1 - recoverable_fraction.
+    let creep = csv_rows(&out.join("figR4_creep").with_extension("csv"));
+    for r in rows.iter().filter(|r| r.protocol == "creep") {
+        let name = format!("recovery sigma0 = {}", r.sigma0.unwrap());
+        let of_row = |d: &&CsvRow| {
+            d.0 == 1
+                && d.1
+                    .strip_prefix("recovery sigma0 = ")
+                    .and_then(|x| x.parse::<f64>().ok())
+                    == r.sigma0
+        };
+        let last = creep.iter().filter(of_row).next_back();
+        let last = last.unwrap_or_else(|| panic!("{name} in panel 1"));
+        let expected = 1.0 - r.recoverable_fraction.unwrap();
+        assert!(
+            (last.4 - expected).abs() < 1e-9 * expected.abs().max(1.0),
+            "{name}: {} vs {expected}",
+            last.4
+        );
+    }
+    redraws(&out.join("figR4_creep").with_extension("py"));
+}
