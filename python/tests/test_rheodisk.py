@@ -19,6 +19,16 @@ import rheodisk
 SHORT = {"run": {"strain": 0.5, "transient": 0.1, "checkpoint_every": 0.25}}
 
 
+@pytest.fixture
+def sigint_raises():
+    """Ctrl-C raises KeyboardInterrupt during the test, also when the test
+    process inherited SIGINT ignored (a job started in the background),
+    where Python leaves its handler out."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
 def short_config(**keywords):
     return rheodisk.make_config(SHORT, **keywords)
 
@@ -78,7 +88,7 @@ def test_a_state_continues_bit_for_bit_in_a_new_simulation():
         assert np.array_equal(np.asarray(ta[col])[-k:], np.asarray(tb[col])), col
 
 
-def test_ctrl_c_stops_between_chunks_and_the_run_resumes_to_the_same_bits():
+def test_ctrl_c_stops_between_chunks_and_the_run_resumes_to_the_same_bits(sigint_raises):
     cfg = short_config()
     total = 40_000
     ref = rheodisk.Simulation(cfg, progress=False)
@@ -97,7 +107,7 @@ def test_ctrl_c_stops_between_chunks_and_the_run_resumes_to_the_same_bits():
     assert np.array_equal(sim.positions, ref.positions)
 
 
-def test_ctrl_c_stops_run_file_at_a_checkpoint_and_resume_gives_the_same_bits(tmp_path):
+def test_ctrl_c_stops_run_file_at_a_checkpoint_and_resume_gives_the_same_bits(tmp_path, sigint_raises):
     # 25 000 steps at N = 1000 (5000 samples), a checkpoint every 1250 steps.
     cfg = rheodisk.make_config(
         {"run": {"strain": 5.0, "transient": 1.0, "checkpoint_every": 0.25}}
