@@ -391,7 +391,7 @@ fn the_stress_sweep_figure_holds_the_table_and_the_flow_curve() {
                     .and_then(|x| x.parse::<f64>().ok())
                     == r.sigma0
         };
-        let last = creep.iter().filter(of_row).next_back();
+        let last = creep.iter().rfind(of_row);
         let last = last.unwrap_or_else(|| panic!("{name} in panel 1"));
         let expected = 1.0 - r.recoverable_fraction.unwrap();
         assert!(
