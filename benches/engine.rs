@@ -36,6 +36,7 @@ fn prepared(n: usize, phi: f64, scheme: Scheme) -> Engine {
         boundary,
         step: 0,
         time: 0.0,
+        ledger: None,
     };
     let mut engine = Integrator::new(
         pot,

@@ -39,6 +39,7 @@ impl RunConfig {
             .solve_tolerance(self.integrator.solve_tolerance)
             .threads(self.integrator.threads)
             .thermostat(self.thermostat.runtime(self.seed))
+            .energy_ledger(self.run.energy_ledger)
             .mass(self.system.mass)
             .sample_every_steps(self.steps_per_sample());
         match (self.boundary, state) {

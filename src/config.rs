@@ -285,6 +285,13 @@ pub struct RunSpec {
     /// A trajectory file of frames every `every` of strain
     /// (`Some((every: 0.05, format: Gsd))`; see [`crate::trajectory`]).
     pub trajectory: Option<crate::trajectory::TrajectorySpec>,
+    /// Integrate the work of the drive, the dissipated energy and a
+    /// thermostat's heat at every step (the energy ledger,
+    /// docs/energy-ledger.md): the time series gains the columns `work_in`,
+    /// `dissipated` and `heat_in`, the summary the closed balance
+    /// `energy_ledger`. Costs about a tenth of a step; the trajectory is the
+    /// same, bit for bit.
+    pub energy_ledger: bool,
 }
 
 impl Default for RunSpec {
@@ -298,6 +305,7 @@ impl Default for RunSpec {
             profile_slabs: None,
             profile_every: None,
             trajectory: None,
+            energy_ledger: false,
         }
     }
 }

@@ -20,7 +20,9 @@ use crate::config::{BoundarySpec, Drive, RunConfig};
 use crate::{Error, Simulation};
 use rheodisk_boundary::{Boundary, LeesEdwards, ShearDrive, Walls};
 use rheodisk_integrate::{Particles, StepInfo};
-use rheodisk_observe::{Observer, Profile, ProfileFrame, Sample, Snapshot, WallSample};
+use rheodisk_observe::{
+    LedgerSample, Observer, Profile, ProfileFrame, Sample, Snapshot, WallSample,
+};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -102,16 +104,25 @@ fn read(path: &Path) -> Result<String, Error> {
 
 /// The time series as CSV text.
 pub fn timeseries_csv(samples: &[Sample]) -> String {
-    timeseries_csv_with(samples, false, &[])
+    timeseries_csv_with(samples, false, false, &[])
 }
 
 /// The time series as CSV text: [`Sample::COLUMNS`], then with `walls` the
-/// walls' columns ([`WallSample::COLUMNS`]), then with `stages` (one per
+/// walls' columns ([`WallSample::COLUMNS`]), with `ledger` the energy
+/// ledger's ([`LedgerSample::COLUMNS`]), then with `stages` (one per
 /// sample) the column `stage`.
-pub fn timeseries_csv_with(samples: &[Sample], walls: bool, stages: &[u32]) -> String {
+pub fn timeseries_csv_with(
+    samples: &[Sample],
+    walls: bool,
+    ledger: bool,
+    stages: &[u32],
+) -> String {
     let mut header: Vec<&str> = Sample::COLUMNS.to_vec();
     if walls {
         header.extend(WallSample::COLUMNS);
+    }
+    if ledger {
+        header.extend(LedgerSample::COLUMNS);
     }
     let staged = !stages.is_empty();
     if staged {
@@ -123,6 +134,9 @@ pub fn timeseries_csv_with(samples: &[Sample], walls: bool, stages: &[u32]) -> S
         let mut row: Vec<String> = s.values().iter().map(|v| format!("{v:e}")).collect();
         if walls {
             row.extend(s.walls.values().iter().map(|v| format!("{v:e}")));
+        }
+        if ledger {
+            row.extend(s.ledger.values().iter().map(|v| format!("{v:e}")));
         }
         if staged {
             row.push(stages.get(k).map_or(String::new(), |i| i.to_string()));
@@ -636,7 +650,7 @@ fn execute(
         )?;
         write_atomic(
             &dir.join(TIMESERIES_FILE),
-            timeseries_csv_with(samples, walls, stages).as_bytes(),
+            timeseries_csv_with(samples, walls, config.run.energy_ledger, stages).as_bytes(),
         )
     };
     let checkpoint_steps = per_sample * samples_per_checkpoint;
@@ -711,7 +725,8 @@ fn execute(
             // Keep what was computed: the time series up to the failure.
             write_atomic(
                 &dir.join(TIMESERIES_FILE),
-                timeseries_csv_with(&samples, walls, &sample_stages).as_bytes(),
+                timeseries_csv_with(&samples, walls, config.run.energy_ledger, &sample_stages)
+                    .as_bytes(),
             )?;
             return Err(e);
         }

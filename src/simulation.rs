@@ -73,6 +73,7 @@ where
             force: &s.force,
             sums: self.pair_sums(),
             pairs: self,
+            ledger: self.energy_ledger().copied(),
         }
     }
 
@@ -169,6 +170,7 @@ impl Simulation {
             state: None,
             boundary: AutoBoundary,
             thermostat: None,
+            energy_ledger: false,
         }
     }
 
@@ -257,6 +259,7 @@ pub struct SimulationBuilder<P, D, K = AutoBoundary> {
     state: Option<serde_json::Value>,
     boundary: K,
     thermostat: Option<Arc<dyn Thermostat>>,
+    energy_ledger: bool,
 }
 
 /// The box a builder makes unless given one: Lees-Edwards at
@@ -371,6 +374,7 @@ impl<P: PairPotential + 'static, D: PairDamping + 'static, K: BoundaryChoice>
             state: self.state,
             boundary,
             thermostat: self.thermostat,
+            energy_ledger: self.energy_ledger,
         }
     }
 
@@ -423,6 +427,14 @@ impl<P: PairPotential + 'static, D: PairDamping + 'static, K: BoundaryChoice>
     /// `rheodisk_integrate::thermostat`).
     pub fn thermostat(mut self, thermostat: Option<Arc<dyn Thermostat>>) -> Self {
         self.thermostat = thermostat;
+        self
+    }
+
+    /// Integrates the work, the dissipation and the heat at every step
+    /// (default off; see [`Integrator::with_energy_ledger`]): snapshots
+    /// then carry the ledger, and samples its running totals.
+    pub fn energy_ledger(mut self, on: bool) -> Self {
+        self.energy_ledger = on;
         self
     }
 
@@ -529,6 +541,7 @@ impl<P: PairPotential + 'static, D: PairDamping + 'static, K: BoundaryChoice>
                 boundary,
                 step: 0,
                 time: 0.0,
+                ledger: None,
             }
         };
         let shear_rate = state.boundary.shear_rate();
@@ -543,7 +556,8 @@ impl<P: PairPotential + 'static, D: PairDamping + 'static, K: BoundaryChoice>
         .with_active_skin(self.active_skin)?
         .with_solve_tolerance(self.solve_tolerance)?
         .with_threads(self.threads)?
-        .with_thermostat(self.thermostat)?;
+        .with_thermostat(self.thermostat)?
+        .with_energy_ledger(self.energy_ledger);
         Ok(Simulation {
             dynamics: Box::new(integrator),
             observers: self.observers,

@@ -4,7 +4,7 @@
 use crate::config::{Drive, RunConfig};
 use rheodisk_boundary::Walls;
 use rheodisk_integrate::StepInfo;
-use rheodisk_observe::{Band, Estimate, Sample, WallSample, block_average};
+use rheodisk_observe::{Band, ClosedBalance, Estimate, Sample, WallSample, block_average};
 use rheodisk_potential::PotentialSpec;
 use serde::{Deserialize, Serialize};
 
@@ -170,6 +170,10 @@ pub struct Summary {
     pub dissipation: Estimate,
     /// `mean(power_in) / mean(dissipation)`: 1 in an exact steady state.
     pub energy_balance: f64,
+    /// With `run.energy_ledger`: the window's closed energy balance from
+    /// the work and dissipation integrated at every step, with its error.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub energy_ledger: Option<ClosedBalance>,
     /// Steps run.
     pub steps: u64,
     /// Neighbour-list builds over the whole run (each resume adds the build
@@ -311,6 +315,11 @@ impl Summary {
             energy_potential: est(|s| s.energy_potential)?,
             energy_kinetic: est(|s| s.energy_kinetic)?,
             energy_balance: power_in.mean / dissipation.mean,
+            energy_ledger: if config.run.energy_ledger {
+                ClosedBalance::of_window(window, blocks)
+            } else {
+                None
+            },
             power_in,
             dissipation,
             steps,

@@ -427,6 +427,7 @@ pub fn state_of_frame(config: &RunConfig, frame: &Frame) -> Result<serde_json::V
         boundary,
         step: 0,
         time: 0.0,
+        ledger: None,
     };
     Ok(serde_json::to_value(state).expect("the state serialises"))
 }

@@ -231,6 +231,7 @@ fn run_momentum<D: PairDamping>(
         boundary,
         step: 0,
         time: 0.0,
+        ledger: None,
     };
     let mut integ = Integrator::new(pot, damping, scheme, dt, 0.3, state).unwrap();
     let mut worst: f64 = 0.0;
@@ -316,6 +317,7 @@ fn check_kernel_matches_plain_loop<D: PairDamping>(damping: D, seed: u64) {
         boundary,
         step: 1,
         time: 0.1,
+        ledger: None,
     };
     let mut integ =
         Integrator::new(pot, damping, Scheme::VelocityVerlet, 0.05, 0.3, state).unwrap();

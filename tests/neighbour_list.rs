@@ -342,6 +342,7 @@ fn box_too_small() {
             boundary: b,
             step: 0,
             time: 0.0,
+            ledger: None,
         };
         let err = Integrator::new(
             pot,
@@ -440,6 +441,7 @@ fn run_and_check<D: rheodisk::PairDamping>(
         boundary,
         step: 0,
         time: 0.0,
+        ledger: None,
     };
     let mut integ =
         Integrator::new(pot, damping, scheme, 0.1, skin, state).map_err(|e| e.to_string())?;

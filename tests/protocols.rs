@@ -266,6 +266,7 @@ fn the_offset_and_the_streaming_motion_return_after_every_cycle() {
         boundary: b,
         step: 0,
         time: 0.0,
+        ledger: None,
     };
     let pot = HarmonicAttractive::new(2e-4).unwrap();
     let mut integ = Integrator::new(
@@ -348,6 +349,7 @@ fn the_list_holds_every_pair_at_every_phase_of_an_oscillation() {
             boundary: b,
             step: 0,
             time: 0.0,
+            ledger: None,
         };
         let mut integ = Integrator::new(
             pot,

@@ -115,6 +115,7 @@ fn snapshot_sample(p: &Particles, b: &LeesEdwards, sums: &PairSums) -> Sample {
         force: &[],
         sums,
         pairs: &(),
+        ledger: None,
     })
 }
 

@@ -68,6 +68,7 @@ fn lees_edwards(n: usize, u: f64, rate: f64) -> RunConfig {
             profile_slabs: Some(8),
             profile_every: Some(0.1),
             trajectory: None,
+            energy_ledger: false,
         },
         ..RunConfig::default()
     }

@@ -166,6 +166,7 @@ _KEYWORDS = {
     "stages": ("stages",),
     "box_inertia": ("box_inertia",),
     "thermostat": ("thermostat",),
+    "energy_ledger": ("run", "energy_ledger"),
 }
 
 
@@ -187,7 +188,8 @@ def make_config(config: Union[None, str, os.PathLike, Config] = None, **keywords
     (a dict, RON text or the path of a RON file) and then by the keywords
     (``n``, ``phi``, ``aspect``, ``potential``, ``damping``, ``shear_rate``,
     ``dt``, ``scheme``, ``threads``, ``solve_tolerance``, ``relax``, ``seed``,
-    ``sample_every``, ``boundary``, ``stages``, ``box_inertia``, ``thermostat``)."""
+    ``sample_every``, ``boundary``, ``stages``, ``box_inertia``, ``thermostat``,
+    ``energy_ledger``)."""
     cfg = default_config()
     if isinstance(config, os.PathLike) or (
         isinstance(config, str) and "\n" not in config and os.path.isfile(config)

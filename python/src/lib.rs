@@ -14,6 +14,7 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rheodisk::config::steps_for;
+use rheodisk::observe::LedgerSample;
 use rheodisk::{Error, RunConfig, Sample, Simulation};
 use std::path::PathBuf;
 use std::sync::Mutex;
@@ -197,23 +198,39 @@ impl Engine {
 
     /// The time series as `rheodisk run` writes it (`timeseries.csv`).
     fn timeseries_csv(&self, py: Python<'_>) -> PyResult<String> {
-        self.with_built(py, |b| Ok(rheodisk::run::timeseries_csv(&b.samples)))
+        let ledger = self.config.run.energy_ledger;
+        self.with_built(py, |b| {
+            Ok(rheodisk::run::timeseries_csv_with(
+                &b.samples,
+                false,
+                ledger,
+                &[],
+            ))
+        })
     }
 
     /// The time series as columns: `(name, array)` in the order of
-    /// `timeseries.csv`.
+    /// `timeseries.csv` (with `run.energy_ledger`, the ledger's columns
+    /// last).
     fn columns<'py>(&self, py: Python<'py>) -> PyResult<Vec<(String, Bound<'py, PyArray1<f64>>)>> {
+        let ledger = self.config.run.energy_ledger;
+        let mut names: Vec<&str> = Sample::COLUMNS.to_vec();
+        if ledger {
+            names.extend(LedgerSample::COLUMNS);
+        }
         let cols: Vec<Vec<f64>> = self.with_built(py, |b| {
-            let k = Sample::COLUMNS.len();
-            let mut cols = vec![Vec::with_capacity(b.samples.len()); k];
+            let mut cols = vec![Vec::with_capacity(b.samples.len()); names.len()];
             for s in &b.samples {
-                for (c, v) in cols.iter_mut().zip(s.values()) {
+                let extra = s.ledger.values();
+                let extra = if ledger { &extra[..] } else { &[] };
+                let values = s.values().into_iter().chain(extra.iter().copied());
+                for (c, v) in cols.iter_mut().zip(values) {
                     c.push(v);
                 }
             }
             Ok(cols)
         })?;
-        Ok(Sample::COLUMNS
+        Ok(names
             .iter()
             .zip(cols)
             .map(|(name, c)| ((*name).to_owned(), c.into_pyarray(py)))

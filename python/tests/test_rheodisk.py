@@ -315,3 +315,32 @@ def test_a_langevin_thermostat_from_python_holds_the_temperature():
         rheodisk.make_config(thermostat=rheodisk.Langevin(temperature=-1.0, friction=1.0))
     with pytest.raises(rheodisk.ConfigError, match="friction"):
         rheodisk.make_config(thermostat=rheodisk.Dpd(temperature=1e-3, friction=0.0))
+
+
+def test_the_energy_ledger_gives_columns_that_close_the_balance():
+    sim = rheodisk.Simulation(
+        n=300,
+        shear_rate=1e-2,
+        dt=0.1,
+        sample_every=0.05,
+        energy_ledger=True,
+        progress=False,
+    )
+    sim.run(strain=1.5)
+    df = sim.timeseries()
+    for column in ("work_in", "dissipated", "heat_in"):
+        assert column in df, list(df)
+    # Running totals: the dissipated energy only grows.
+    assert np.all(np.diff(np.asarray(df["dissipated"])) > 0)
+    # Over the last strain unit: (work - [E]) / dissipated, the scheme's
+    # gap of about 0.2 % at dt 0.1 away from 1.
+    late = df[df["strain"] >= 0.5]
+    first, last = late.iloc[0], late.iloc[-1]
+    stored = lambda r: r["energy_potential"] + r["energy_kinetic"]
+    closed = ((last["work_in"] - first["work_in"]) - (stored(last) - stored(first))) / (
+        last["dissipated"] - first["dissipated"]
+    )
+    assert abs(closed - 1.0) < 0.01, closed
+    plain = rheodisk.Simulation(n=300, shear_rate=1e-2, progress=False)
+    plain.run(steps=10)
+    assert "work_in" not in plain.timeseries()

@@ -78,6 +78,10 @@ pub struct BenchArgs {
     /// every sample, as `run.profile_slabs` does.
     #[arg(long)]
     profile_slabs: Option<usize>,
+    /// Keep the energy ledger (`run.energy_ledger`): the work and the
+    /// dissipation integrated at every step.
+    #[arg(long)]
+    ledger: bool,
 }
 
 pub fn run(a: &BenchArgs) -> Result<()> {
@@ -209,6 +213,7 @@ fn build(a: &BenchArgs, scheme: Scheme, threads: usize) -> Result<Simulation> {
         .solve_tolerance(a.solve_tolerance)
         .threads(threads)
         .thermostat(thermostat(a)?)
+        .energy_ledger(a.ledger)
         .sample_every_steps(a.sample_steps.unwrap_or(u64::MAX));
     if let Some(slabs) = a.profile_slabs {
         if a.sample_steps.is_none() {

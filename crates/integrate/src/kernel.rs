@@ -38,6 +38,18 @@ pub(crate) struct Relaxation {
     pub s: f64,
 }
 
+/// What the energy ledger needs of a damped pair of the implicit scheme,
+/// beside its [`Record`] (in a list of its own, so that the solve's records
+/// stay small): `ax = dx g_y` and `s = g . (gammadot dy x_hat)`, the
+/// streaming part of `g . v_ij`. The pair's force on `i` at velocities `c`
+/// is `-q g / h` with `q = g . (c_i - c_j) + s`: its `xy` virial is
+/// `-ax q / h` and its dissipated power `q^2 / h`.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct LedgerPair {
+    pub ax: f64,
+    pub s: f64,
+}
+
 /// The structure-of-arrays scratch of one block of pairs.
 #[derive(Clone)]
 pub(crate) struct Block {
@@ -59,6 +71,8 @@ pub(crate) struct Block {
     gy: [f64; BLOCK],
     gs: [f64; BLOCK],
     b: [f64; BLOCK],
+    /// With the ledger: `dx g_y` of a damped pair (see [`LedgerPair`]).
+    ax: [f64; BLOCK],
     // outputs when observing
     energy: [f64; BLOCK],
     fcx: [f64; BLOCK],
@@ -69,6 +83,7 @@ pub(crate) struct Block {
     /// Damped pairs of the block, compacted (for the solve, or the sweep).
     staged: [Record; BLOCK],
     staged_relaxations: [Relaxation; BLOCK],
+    staged_ledger: [LedgerPair; BLOCK],
 }
 
 impl Block {
@@ -90,6 +105,8 @@ impl Block {
             b: [0.0; BLOCK],
             staged: [Record::default(); BLOCK],
             staged_relaxations: [Relaxation::default(); BLOCK],
+            staged_ledger: [LedgerPair::default(); BLOCK],
+            ax: [0.0; BLOCK],
             energy: [0.0; BLOCK],
             fcx: [0.0; BLOCK],
             fcy: [0.0; BLOCK],
@@ -395,6 +412,7 @@ pub(crate) struct PairPass<
     const OBSERVE: bool,
     const COLLECT: bool,
     const SPLIT: bool,
+    const LEDGER: bool,
 > {
     pub pos: &'a [Vec2],
     pub vel: &'a [Vec2],
@@ -410,11 +428,14 @@ pub(crate) struct PairPass<
     pub force: &'a mut Window<'w, Vec2>,
     pub records: &'a mut Vec<Record>,
     pub relaxations: &'a mut Vec<Relaxation>,
+    /// With `LEDGER` and `COLLECT` but not `SPLIT`: the records' ledger
+    /// data, in the records' order.
+    pub ledger: &'a mut Vec<LedgerPair>,
     pub block: &'a mut Block,
 }
 
-impl<P, D, B, const OBSERVE: bool, const COLLECT: bool, const SPLIT: bool> pulp::WithSimd
-    for PairPass<'_, '_, P, D, B, OBSERVE, COLLECT, SPLIT>
+impl<P, D, B, const OBSERVE: bool, const COLLECT: bool, const SPLIT: bool, const LEDGER: bool>
+    pulp::WithSimd for PairPass<'_, '_, P, D, B, OBSERVE, COLLECT, SPLIT, LEDGER>
 where
     P: PairPotential,
     D: PairDamping,
@@ -424,7 +445,7 @@ where
 
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
-        pair_pass::<P, D, B, OBSERVE, COLLECT, SPLIT>(
+        pair_pass::<P, D, B, OBSERVE, COLLECT, SPLIT, LEDGER>(
             self.pos,
             self.vel,
             self.inv_mass,
@@ -438,6 +459,7 @@ where
             self.force,
             self.records,
             self.relaxations,
+            self.ledger,
             self.block,
         )
     }
@@ -451,9 +473,20 @@ where
 /// `OBSERVE`, returns the pair sums (the dissipative ones at `vel`). With
 /// `SPLIT` (the pairwise split), the force is the conservative one alone,
 /// `vel` is not read; the dissipative sums are then the sweep's to add.
+/// With `LEDGER` and not `OBSERVE`, returns only what the energy ledger
+/// needs: the `xy` virials and (without `COLLECT`) the dissipated power
+/// (the full sums' values, summed in another order).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn pair_pass<P, D, B, const OBSERVE: bool, const COLLECT: bool, const SPLIT: bool>(
+fn pair_pass<
+    P,
+    D,
+    B,
+    const OBSERVE: bool,
+    const COLLECT: bool,
+    const SPLIT: bool,
+    const LEDGER: bool,
+>(
     pos: &[Vec2],
     vel: &[Vec2],
     inv_mass: &[f64],
@@ -467,6 +500,7 @@ fn pair_pass<P, D, B, const OBSERVE: bool, const COLLECT: bool, const SPLIT: boo
     force: &mut Window<'_, Vec2>,
     records: &mut Vec<Record>,
     relaxations: &mut Vec<Relaxation>,
+    ledger: &mut Vec<LedgerPair>,
     blk: &mut Block,
 ) -> (PairSums, usize)
 where
@@ -499,7 +533,9 @@ where
             }
             blk.dsum[k] = diam[i] + diam[j];
         }
-        compute::<P, D, B, OBSERVE, COLLECT, SPLIT>(blk, m, &potential, &damping, &boundary, h);
+        compute::<P, D, B, OBSERVE, COLLECT, SPLIT, LEDGER>(
+            blk, m, &potential, &damping, &boundary, h,
+        );
         let mut staged = 0usize;
         for k in 0..m {
             let (i, j) = (own[k] as usize, nbr[k] as usize);
@@ -515,6 +551,10 @@ where
                     blk.staged_relaxations[slot] = Relaxation { i, j, g, s };
                 } else {
                     blk.staged[slot] = Record { i, j, g };
+                    if LEDGER {
+                        let (ax, s) = (blk.ax[k], blk.gs[k]);
+                        blk.staged_ledger[slot] = LedgerPair { ax, s };
+                    }
                 }
                 staged += usize::from(blk.b[k] > 0.0);
             }
@@ -531,12 +571,38 @@ where
                 sums.overlapping += blk.overlap[k] as u64;
             }
         }
+        if LEDGER && !OBSERVE {
+            // The xy parts of the virials above, four partial sums each
+            // over the block's contiguous arrays.
+            let (mut wc, mut wd, mut power) =
+                (Lanes::default(), Lanes::default(), Lanes::default());
+            for_lanes(
+                m.min(BLOCK),
+                #[inline(always)]
+                |k, l| {
+                    let (x, fcy) = (blk.dx[k], blk.fcy[k]);
+                    wc.0[l] += x * fcy;
+                    if !COLLECT {
+                        wd.0[l] += x * (blk.fy[k] - fcy);
+                        power.0[l] += blk.dissipation[k];
+                    }
+                },
+            );
+            sums.virial_conservative[2] += wc.total();
+            if !COLLECT {
+                sums.virial_dissipative[2] += wd.total();
+                sums.dissipation += power.total();
+            }
+        }
         if COLLECT {
             let staged = staged.min(BLOCK);
             if SPLIT {
                 append(relaxations, count, &blk.staged_relaxations[..staged]);
             } else {
                 append(records, count, &blk.staged[..staged]);
+                if LEDGER {
+                    append(ledger, count, &blk.staged_ledger[..staged]);
+                }
             }
             count += staged;
         }
@@ -558,7 +624,15 @@ fn append<R: Copy + Default>(records: &mut Vec<R>, count: usize, staged: &[R]) {
 
 /// The arithmetic of one block: every pair, in range or not, masked.
 #[inline(always)]
-fn compute<P, D, B, const OBSERVE: bool, const COLLECT: bool, const SPLIT: bool>(
+fn compute<
+    P,
+    D,
+    B,
+    const OBSERVE: bool,
+    const COLLECT: bool,
+    const SPLIT: bool,
+    const LEDGER: bool,
+>(
     blk: &mut Block,
     m: usize,
     potential: &P,
@@ -625,8 +699,11 @@ fn compute<P, D, B, const OBSERVE: bool, const COLLECT: bool, const SPLIT: bool>
             };
             blk.gx[k] = q * n.x;
             blk.gy[k] = q * n.y;
-            if SPLIT {
+            if SPLIT || LEDGER {
                 blk.gs[k] = q * stream;
+            }
+            if LEDGER && !SPLIT {
+                blk.ax[k] = dr.x * q * n.y;
             }
             blk.b[k] = b;
         }
@@ -637,6 +714,11 @@ fn compute<P, D, B, const OBSERVE: bool, const COLLECT: bool, const SPLIT: bool>
             blk.dissipation[k] = b * w * w;
             blk.inside[k] = if inside { 1.0 } else { 0.0 };
             blk.overlap[k] = if r < d_ij { 1.0 } else { 0.0 };
+        } else if LEDGER {
+            blk.fcy[k] = fc * n.y;
+            if !COLLECT {
+                blk.dissipation[k] = b * w * w;
+            }
         }
     }
 }
@@ -854,6 +936,34 @@ pub(crate) fn damping_sums<B: Boundary>(
     sums.dissipation = dissipation;
 }
 
+/// The energy ledger's part of [`damping_sums`]: the `xy` dissipative
+/// virial and the dissipated power of the recorded pairs (with their
+/// ledger data `ledger`) at the velocities `vel`, as `[xy, power]`. Four
+/// partial sums each.
+#[inline(always)]
+pub(crate) fn ledger_damping_sums(
+    records: &[Record],
+    ledger: &[LedgerPair],
+    vel: &[Vec2],
+    h: f64,
+) -> [f64; 2] {
+    let n = records.len().min(ledger.len());
+    let (records, ledger) = (&records[..n], &ledger[..n]);
+    let (mut xy, mut power) = (Lanes::default(), Lanes::default());
+    for_lanes(
+        n,
+        #[inline(always)]
+        |k, l| {
+            let (d, e) = (&records[k], &ledger[k]);
+            let q = d.g.dot(&(vel[d.i as usize] - vel[d.j as usize])) + e.s;
+            xy.0[l] += e.ax * q;
+            power.0[l] += q * q;
+        },
+    );
+    let inv_h = 1.0 / h;
+    [-xy.total() * inv_h, power.total() * inv_h]
+}
+
 /// Chains of the damping sweep: the records are visited as this many
 /// interleaved runs, so that consecutive updates rarely share a disk and the
 /// processor overlaps them.
@@ -974,7 +1084,7 @@ mod tests {
         let mut window = Window::new(&mut force, 0, &mut [], 0);
         let mut relaxations = Vec::new();
         let vel = vec![Vec2::zeros(); pos.len()];
-        let (_, count) = pair_pass::<_, _, _, false, true, true>(
+        let (_, count) = pair_pass::<_, _, _, false, true, true, false>(
             pos,
             &vel,
             inv_mass,
@@ -988,6 +1098,7 @@ mod tests {
             &mut window,
             &mut Vec::new(),
             &mut relaxations,
+            &mut Vec::new(),
             &mut Block::new(),
         );
         relaxations.truncate(count);

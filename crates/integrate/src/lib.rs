@@ -18,6 +18,7 @@ pub mod fire;
 pub mod forces;
 mod integrator;
 mod kernel;
+pub mod ledger;
 mod particles;
 mod stripes;
 mod team;
@@ -29,6 +30,7 @@ pub use forces::{PairForce, PairSums, PairVisitor};
 pub use integrator::{
     DEFAULT_SOLVE_TOLERANCE, Integrator, MAX_SOLVE_TOLERANCE, Scheme, State, StepInfo,
 };
+pub use ledger::EnergyLedger;
 pub use particles::{BOTTOM_WALL, MOBILE, Particles, TOP_WALL};
 pub use thermostat::{Dpd, Langevin, Temperatures, Thermostat};
 

@@ -78,6 +78,43 @@ impl Particles {
         }
     }
 
+    /// Kinetic energy `sum m |c|^2 / 2` of the mobile disks.
+    pub fn mobile_kinetic_energy(&self) -> f64 {
+        self.mobile_sum(|c| c.norm_squared()) * 0.5
+    }
+
+    /// `sum m c_x c_y` over the mobile disks: the kinetic part of the virial
+    /// of the shear stress.
+    pub fn mobile_kinetic_xy(&self) -> f64 {
+        self.mobile_sum(|c| c.x * c.y)
+    }
+
+    /// `sum m f(c)` over the mobile disks, in a fixed order (four partial
+    /// sums over the disks by index modulo 4, then combined pairwise).
+    fn mobile_sum(&self, f: impl Fn(Vec2) -> f64) -> f64 {
+        let mut lanes = [0.0; 4];
+        let n = self.vel.len().min(self.mass.len());
+        let (vel, mass) = (&self.vel[..n], &self.mass[..n]);
+        if self.wall.is_empty() {
+            let (vc, mc) = (vel.chunks_exact(4), mass.chunks_exact(4));
+            let (vr, mr) = (vc.remainder(), mc.remainder());
+            for (v, m) in vc.zip(mc) {
+                for l in 0..4 {
+                    lanes[l] += m[l] * f(v[l]);
+                }
+            }
+            for (l, (v, m)) in vr.iter().zip(mr).enumerate() {
+                lanes[l] += m * f(*v);
+            }
+        } else {
+            for (i, (c, m)) in vel.iter().zip(mass).enumerate() {
+                let w = if self.wall[i] == MOBILE { *m } else { 0.0 };
+                lanes[i & 3] += w * f(*c);
+            }
+        }
+        (lanes[0] + lanes[1]) + (lanes[2] + lanes[3])
+    }
+
     /// Number of disks.
     pub fn len(&self) -> usize {
         self.pos.len()

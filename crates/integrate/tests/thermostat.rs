@@ -72,6 +72,7 @@ fn state<B>(particles: Particles, boundary: B) -> State<B> {
         boundary,
         step: 0,
         time: 0.0,
+        ledger: None,
     }
 }
 

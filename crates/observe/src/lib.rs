@@ -11,16 +11,18 @@
 
 mod average;
 mod band;
+mod ledger;
 mod profile;
 mod sample;
 
 pub use average::{Estimate, block_average};
 pub use band::{Band, FrameBand, RATIO_FLOOR, SLOW_THRESHOLD, SlowRun};
+pub use ledger::{ClosedBalance, LedgerSample};
 pub use profile::{Profile, ProfileFrame, SlabEstimate, SlabValues};
 pub use sample::{Sample, Thermo, WallSample};
 
 use rheodisk_boundary::Walls;
-use rheodisk_integrate::{PairSums, PairVisitor, Particles};
+use rheodisk_integrate::{EnergyLedger, PairSums, PairVisitor, Particles};
 
 /// What an observer sees at the end of an observed step.
 #[derive(Clone, Copy)]
@@ -54,6 +56,8 @@ pub struct Snapshot<'a> {
     /// The interacting pairs with their forces, for observers that resolve
     /// the stress in space (a pass over the list; see [`PairVisitor`]).
     pub pairs: &'a dyn PairVisitor,
+    /// The energy ledger's totals at this step, when the run keeps one.
+    pub ledger: Option<EnergyLedger>,
 }
 
 impl std::fmt::Debug for Snapshot<'_> {

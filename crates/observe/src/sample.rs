@@ -1,6 +1,6 @@
 //! One row of the time series and the observer that records them.
 
-use crate::{Observer, Snapshot};
+use crate::{LedgerSample, Observer, Snapshot};
 use serde::{Deserialize, Serialize};
 
 /// Instantaneous observables of one observed step. Stresses and pressures in
@@ -44,6 +44,9 @@ pub struct Sample {
     /// Between rough walls: the walls' state (zero otherwise).
     #[serde(default)]
     pub walls: WallSample,
+    /// With the energy ledger: its running totals (zero otherwise).
+    #[serde(default)]
+    pub ledger: LedgerSample,
 }
 
 /// The rough walls at one sample: the top wall's motion and the force the
@@ -173,6 +176,11 @@ impl Sample {
             }
         };
         let n = p.mobile_count() as f64;
+        let ledger = s.ledger.map_or(LedgerSample::default(), |l| LedgerSample {
+            work_in: l.work / n,
+            dissipated: l.dissipated / n,
+            heat_in: l.heat / n,
+        });
         Self {
             strain: s.strain,
             time: s.time,
@@ -191,6 +199,7 @@ impl Sample {
             power_in,
             dissipation: s.sums.dissipation,
             walls,
+            ledger,
         }
     }
 }

@@ -1,7 +1,8 @@
 //! Time stepping: velocity Verlet under Lees-Edwards shear.
 
 use crate::forces::PairSums;
-use crate::kernel::{Block, Record, Relaxation, Scratch};
+use crate::kernel::{Block, LedgerPair, Record, Relaxation, Scratch};
+use crate::ledger::EnergyLedger;
 use crate::stripes::Stripes;
 use crate::team::Team;
 use crate::thermostat::{Thermostat, ThermostatPair, ThermostatSetup};
@@ -70,6 +71,9 @@ pub struct State<B> {
     pub step: u64,
     /// Time simulated.
     pub time: f64,
+    /// The energy ledger, when open ([`Integrator::with_energy_ledger`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ledger: Option<EnergyLedger>,
 }
 
 /// Counters of work done, for benchmarks and progress displays.
@@ -106,6 +110,8 @@ struct StripeScratch {
     /// implicit solve or (pairwise split) for the damping sweep.
     records: Vec<Record>,
     relaxations: Vec<Relaxation>,
+    /// With the energy ledger, the implicit scheme's records' ledger data.
+    ledger: Vec<LedgerPair>,
     count: usize,
     /// The pair pass's block scratch.
     block: Box<Block>,
@@ -143,6 +149,10 @@ pub struct Integrator<P, D, B> {
     /// strain since then by the travel ([`Integrator::list_strains`]).
     strain_marks: [(f64, f64); 2],
     sums: PairSums,
+    /// The last step's sums before the thermostat's, for the energy ledger
+    /// (the light sums of [`step::Integrator::step_with`] between
+    /// observations).
+    ledger_sums: PairSums,
     info: StepInfo,
     /// The units of parallel work, and the order of every sum.
     stripes: Stripes,
@@ -245,6 +255,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
             step_at_build: 0,
             strain_marks: [(0.0, 0.0); 2],
             sums: PairSums::default(),
+            ledger_sums: PairSums::default(),
             info: StepInfo::default(),
             stripes: Stripes::new(n),
             per_stripe: Vec::new(),
@@ -342,6 +353,37 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         }
         self.thermostat = thermostat;
         Ok(self)
+    }
+
+    /// With `on`, opens the energy ledger ([`EnergyLedger`]) unless the
+    /// state carries one already (a resumed checkpoint), which then goes on;
+    /// without, closes any the state carries. With the ledger, every step
+    /// adds its work, dissipation and heat, for about a tenth of the cost
+    /// of an unobserved step (docs/energy-ledger.md); the trajectory is the
+    /// same, bit for bit.
+    ///
+    /// The first trapezoid starts from the pair sums of construction (a
+    /// fresh state) or, for a state that came with forces but without a
+    /// ledger, from a pair pass at that state which leaves the stored
+    /// forces be.
+    pub fn with_energy_ledger(mut self, on: bool) -> Self {
+        if !on {
+            self.state.ledger = None;
+        } else if self.state.ledger.is_none() {
+            let sums = if self.sums == PairSums::default() {
+                self.sums_now()
+            } else {
+                self.sums
+            };
+            let power = self.ledger_power_at(&sums);
+            self.state.ledger = Some(EnergyLedger::open(power));
+        }
+        self
+    }
+
+    /// The energy ledger, when open.
+    pub fn energy_ledger(&self) -> Option<&EnergyLedger> {
+        self.state.ledger.as_ref()
     }
 
     /// The thermostat, if any.
@@ -472,15 +514,25 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         if self.state.boundary.controls_stress() {
             // The controlled rate needs the stress of every step, with the
             // step's velocities whole.
-            self.step_with::<true>(team, false)?;
+            if self.state.ledger.is_some() {
+                self.step_with_ledger::<true>(team)?;
+            } else {
+                self.step_with::<true, false>(team, false)?;
+            }
             let sigma = self.shear_stress();
             let dt = self.dt;
             self.state.boundary.feed_stress(dt, sigma);
             Ok(())
+        } else if self.state.ledger.is_some() {
+            if observe {
+                self.step_with_ledger::<true>(team)
+            } else {
+                self.step_with_ledger::<false>(team)
+            }
         } else if observe {
-            self.step_with::<true>(team, defer)
+            self.step_with::<true, false>(team, defer).map(drop)
         } else {
-            self.step_with::<false>(team, defer)
+            self.step_with::<false, false>(team, defer).map(drop)
         }
     }
 
@@ -578,6 +630,7 @@ mod tests {
             boundary: LeesEdwards::new(l, l, 1e-2).unwrap(),
             step: 1,
             time: 0.0,
+            ledger: None,
         };
         let potential = HarmonicAttractive::new(2e-4).unwrap();
         let damping = OverlapDamping { b: 2.0 };

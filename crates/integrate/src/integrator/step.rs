@@ -14,10 +14,12 @@ use rheodisk_potential::PairPotential;
 
 impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
     /// The thermostat's update at the end of a step; with `OBSERVE` its pair
-    /// virial joins the dissipative virial of the step's pair sums.
-    fn thermostat_step<const OBSERVE: bool>(&mut self) -> Result<(), IntegrateError> {
+    /// virial joins the dissipative virial of the step's pair sums. Returns
+    /// the kinetic energy it added to the mobile disks when the energy
+    /// ledger is open (0 otherwise, and without a thermostat).
+    fn thermostat_step<const OBSERVE: bool>(&mut self) -> Result<f64, IntegrateError> {
         let Some(t) = self.thermostat.clone() else {
-            return Ok(());
+            return Ok(0.0);
         };
         self.thermostat_pairs.clear();
         if t.pairwise() {
@@ -29,6 +31,12 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
                 &mut self.thermostat_pairs,
             );
         }
+        let ledger = self.state.ledger.is_some();
+        let before = if ledger {
+            self.state.particles.mobile_kinetic_energy()
+        } else {
+            0.0
+        };
         let p = &mut self.state.particles;
         let virial = t.apply(&mut ThermostatStep {
             vel: &mut p.vel,
@@ -46,14 +54,65 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         if p.vel.iter().any(|c| !(c.x.is_finite() && c.y.is_finite())) {
             return Err(self.non_finite());
         }
+        Ok(if ledger {
+            self.state.particles.mobile_kinetic_energy() - before
+        } else {
+            0.0
+        })
+    }
+
+    /// The power in and the dissipated power at the end of a step, from the
+    /// step's pair sums (before the thermostat's): what a sample of the
+    /// step shows as `power_in` and `dissipation`, but for the thermostat's
+    /// pair virial, which the ledger counts as heat.
+    pub(super) fn ledger_power_at(&self, sums: &PairSums) -> [f64; 2] {
+        let b = &self.state.boundary;
+        let power_in = match b.walls() {
+            Some(w) => {
+                let [fb, ft] = w.force();
+                -(fb.dot(&w.velocity(0)) + ft.dot(&w.velocity(1)))
+            }
+            None => {
+                let kinetic = self.state.particles.mobile_kinetic_xy();
+                let w = sums.virial_conservative[2] + sums.virial_dissipative[2];
+                -(kinetic + w) * b.shear_rate()
+            }
+        };
+        [power_in, sums.dissipation]
+    }
+
+    /// One step with the energy ledger open: the step (observing when
+    /// `OBSERVE`, else with the ledger's light sums), then the ledger's
+    /// trapezoid.
+    pub(super) fn step_with_ledger<const OBSERVE: bool>(
+        &mut self,
+        team: &Team<'_>,
+    ) -> Result<(), IntegrateError> {
+        // The kinetic stress needs the step's velocities whole: no deferred
+        // half-kick.
+        let heat = if OBSERVE {
+            self.step_with::<true, false>(team, false)?
+        } else {
+            self.step_with::<false, true>(team, false)?
+        };
+        let power = self.ledger_power_at(&self.ledger_sums);
+        let dt = self.dt;
+        if let Some(l) = &mut self.state.ledger {
+            l.add_step(dt, power, heat);
+        }
         Ok(())
     }
 
-    pub(super) fn step_with<const OBSERVE: bool>(
+    /// One step. With `OBSERVE`, the full pair sums go to `sums`; with
+    /// `OBSERVE` or `LEDGER` (the energy ledger's light sums: the `xy`
+    /// virials and the dissipated power), the step's sums before the
+    /// thermostat's go to `ledger_sums`. Returns the thermostat's heat when
+    /// the ledger is open.
+    pub(super) fn step_with<const OBSERVE: bool, const LEDGER: bool>(
         &mut self,
         team: &Team<'_>,
         defer: bool,
-    ) -> Result<(), IntegrateError> {
+    ) -> Result<f64, IntegrateError> {
         if self.state.step.is_multiple_of(SORT_INTERVAL) {
             self.sort()?;
         }
@@ -103,7 +162,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         if implicit {
             // Conservative force plus damping at the predictor, and the
             // damped pairs; then the solve for the end-of-step velocity.
-            let sums = self.pair_pass::<OBSERVE, true, false>(team);
+            let sums = self.pair_pass::<OBSERVE, true, false, LEDGER>(team);
             let solved = self.solve(team, drift.norm);
             self.info.solver_iterations += solved.iterations as u64;
             if !solved.converged {
@@ -113,11 +172,17 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
                     residual: solved.residual2.sqrt(),
                 });
             }
+            if LEDGER && !OBSERVE {
+                let [xy, power] = self.ledger_damping(team);
+                self.ledger_sums = sums;
+                self.ledger_sums.virial_dissipative[2] = xy;
+                self.ledger_sums.dissipation = power;
+            }
             if OBSERVE {
-                self.sums = sums;
+                let mut sums = sums;
                 let p = &self.state.particles;
-                self.sums.virial_dissipative = [0.0; 3];
-                self.sums.dissipation = 0.0;
+                sums.virial_dissipative = [0.0; 3];
+                sums.dissipation = 0.0;
                 for stripe in &self.per_stripe {
                     kernel::damping_sums(
                         &stripe.records[..stripe.count],
@@ -125,15 +190,17 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
                         &p.vel,
                         &self.state.boundary,
                         h,
-                        &mut self.sums,
+                        &mut sums,
                     );
                 }
+                self.ledger_sums = sums;
+                self.sums = sums;
             }
             if !solved.finite_check.is_finite() {
                 return Err(self.non_finite());
             }
             self.end_wall_step(dt);
-            self.thermostat_step::<OBSERVE>()?;
+            self.thermostat_step::<OBSERVE>()
         } else {
             // Velocity Verlet: damping from the half-step velocities, then
             // the explicit second half-kick. Pairwise split: the
@@ -141,13 +208,16 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
             // then the pairwise damping sweep.
             let split = self.scheme == Scheme::PairwiseSplit;
             let sums = if split {
-                self.pair_pass::<OBSERVE, true, true>(team)
+                self.pair_pass::<OBSERVE, true, true, LEDGER>(team)
             } else {
-                self.pair_pass::<OBSERVE, false, false>(team)
+                self.pair_pass::<OBSERVE, false, false, LEDGER>(team)
             };
             std::mem::swap(&mut self.state.force, &mut self.scratch.acc);
             if OBSERVE {
                 self.sums = sums;
+            }
+            if OBSERVE || LEDGER {
+                self.ledger_sums = sums;
             }
             self.end_wall_step(dt);
             if defer && !split && self.thermostat.is_none() {
@@ -155,17 +225,16 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
                 // that is not finite shows there as a step that is not.
                 // (A thermostat acts after the half-kick: no deferral.)
                 self.pending_kick = true;
-                return Ok(());
+                return Ok(0.0);
             }
             if !self.second_half_kick(team).is_finite() {
                 return Err(self.non_finite());
             }
             if split {
-                self.damping_sweep::<OBSERVE>(team);
+                self.damping_sweep::<OBSERVE, LEDGER>(team);
             }
-            self.thermostat_step::<OBSERVE>()?;
+            self.thermostat_step::<OBSERVE>()
         }
-        Ok(())
     }
 
     /// Indexes the wall disks by their tags (after construction and each
@@ -255,7 +324,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
     /// colours and each stripe's records) on odd steps, so that two steps
     /// compose symmetrically. With `OBSERVE`, adds the dissipative virial
     /// and the dissipated power to the step's pair sums.
-    fn damping_sweep<const OBSERVE: bool>(&mut self, team: &Team<'_>) {
+    fn damping_sweep<const OBSERVE: bool, const LEDGER: bool>(&mut self, team: &Team<'_>) {
         let reverse = self.state.step % 2 == 1;
         let (inv_mass, pos, boundary) = (
             &self.scratch.inv_mass,
@@ -270,27 +339,56 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
             &mut self.state.particles.vel,
             &mut self.per_stripe,
             &|_, part, vel| {
-                part.partial = kernel::damping_sweep::<B, OBSERVE>(
-                    &part.relaxations[..part.count],
-                    reverse,
-                    vel,
-                    inv_mass,
-                    pos,
-                    boundary,
-                    dt,
-                );
+                let records = &part.relaxations[..part.count];
+                part.partial = if OBSERVE || LEDGER {
+                    kernel::damping_sweep::<B, true>(
+                        records, reverse, vel, inv_mass, pos, boundary, dt,
+                    )
+                } else {
+                    kernel::damping_sweep::<B, false>(
+                        records, reverse, vel, inv_mass, pos, boundary, dt,
+                    )
+                };
             },
         );
-        if OBSERVE {
+        if OBSERVE || LEDGER {
             for part in &self.per_stripe {
                 let [xx, yy, xy, power] = part.partial;
-                let w = &mut self.sums.virial_dissipative;
+                let w = &mut self.ledger_sums.virial_dissipative;
                 w[0] += xx;
                 w[1] += yy;
                 w[2] += xy;
-                self.sums.dissipation += power;
+                self.ledger_sums.dissipation += power;
+            }
+            if OBSERVE {
+                self.sums = self.ledger_sums;
             }
         }
+    }
+
+    /// The energy ledger's dissipative `xy` virial and dissipated power of
+    /// the implicit scheme's damped pairs at the solved velocities
+    /// ([`kernel::ledger_damping_sums`]), stripe by stripe on the team
+    /// (the records are only read), summed in stripe order.
+    fn ledger_damping(&mut self, team: &Team<'_>) -> [f64; 2] {
+        let members = team.members();
+        let (stripes, arch, h) = (&self.stripes, self.arch, 0.5 * self.dt);
+        let vel = &self.state.particles.vel;
+        let work = Handout::new(self.per_stripe.iter_mut().map(Some));
+        team.run(&|m| {
+            for s in stripes.of_member(m, members) {
+                let part = work.take(s);
+                let (records, ledger) = (&part.records[..part.count], &part.ledger[..part.count]);
+                let [xy, power] = arch.dispatch(
+                    #[inline(always)]
+                    || kernel::ledger_damping_sums(records, ledger, vel, h),
+                );
+                part.partial[..2].copy_from_slice(&[xy, power]);
+            }
+        });
+        self.per_stripe.iter().fold([0.0; 2], |[xy, power], part| {
+            [xy + part.partial[0], power + part.partial[1]]
+        })
     }
 
     /// The kick-drift pass ([`kernel::kick_drift`]) stripe by stripe; the
@@ -362,7 +460,12 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
     /// colour by colour; with `COLLECT`, each stripe's damped pairs go to its
     /// `records` (its `relaxations` with `SPLIT`, which also leaves the
     /// damping out of the force). The pair sums, added stripe by stripe.
-    fn pair_pass<const OBSERVE: bool, const COLLECT: bool, const SPLIT: bool>(
+    fn pair_pass<
+        const OBSERVE: bool,
+        const COLLECT: bool,
+        const SPLIT: bool,
+        const LEDGER: bool,
+    >(
         &mut self,
         team: &Team<'_>,
     ) -> PairSums {
@@ -376,22 +479,25 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         let pass = |s: usize, part: &mut StripeScratch, force: &mut Window<'_, Vec2>| {
             let k = stripes.pairs(s);
             let (sums, count) =
-                arch.dispatch(kernel::PairPass::<P, D, B, OBSERVE, COLLECT, SPLIT> {
-                    pos: &p.pos,
-                    vel: &p.vel,
-                    inv_mass,
-                    diam: &p.diameter,
-                    owners: &owners[k.clone()],
-                    neighbours: &neighbours[k],
-                    potential,
-                    damping,
-                    boundary,
-                    h,
-                    force,
-                    records: &mut part.records,
-                    relaxations: &mut part.relaxations,
-                    block: &mut part.block,
-                });
+                arch.dispatch(
+                    kernel::PairPass::<P, D, B, OBSERVE, COLLECT, SPLIT, LEDGER> {
+                        pos: &p.pos,
+                        vel: &p.vel,
+                        inv_mass,
+                        diam: &p.diameter,
+                        owners: &owners[k.clone()],
+                        neighbours: &neighbours[k],
+                        potential,
+                        damping,
+                        boundary,
+                        h,
+                        force,
+                        records: &mut part.records,
+                        relaxations: &mut part.relaxations,
+                        ledger: &mut part.ledger,
+                        block: &mut part.block,
+                    },
+                );
             part.sums = sums;
             part.count = count;
         };
@@ -404,7 +510,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
             &pass,
         );
         let mut sums = PairSums::default();
-        if OBSERVE {
+        if OBSERVE || LEDGER {
             for part in &self.per_stripe {
                 sums.accumulate(&part.sums);
             }
@@ -420,9 +526,9 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         let split = self.scheme == Scheme::PairwiseSplit;
         let sums = Team::scope(1, |team| {
             if split {
-                self.pair_pass::<OBSERVE, false, true>(team)
+                self.pair_pass::<OBSERVE, false, true, false>(team)
             } else {
-                self.pair_pass::<OBSERVE, false, false>(team)
+                self.pair_pass::<OBSERVE, false, false, false>(team)
             }
         });
         std::mem::swap(&mut self.state.force, &mut self.scratch.acc);
@@ -431,6 +537,20 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         }
         // The walls record the force; a zero step leaves their drive be.
         self.end_wall_step(0.0);
+    }
+
+    /// The pair sums at the current state, from a pair pass into the
+    /// scratch accumulator: the stored forces stay as they are.
+    pub(super) fn sums_now(&mut self) -> PairSums {
+        self.scratch.acc.iter_mut().for_each(|f| *f = Vec2::zeros());
+        let split = self.scheme == Scheme::PairwiseSplit;
+        Team::scope(1, |team| {
+            if split {
+                self.pair_pass::<true, false, true, false>(team)
+            } else {
+                self.pair_pass::<true, false, false, false>(team)
+            }
+        })
     }
 
     /// The error for a state that has turned non-finite: the first

@@ -54,6 +54,7 @@ fn snapshot<'a>(
         force: &[],
         sums,
         pairs,
+        ledger: None,
     }
 }
 
