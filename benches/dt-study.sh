@@ -14,12 +14,13 @@
 # dt 0.05 0.2 0.3 0.4. At 1e-4 from a fresh packing: strain 3 with 1 of transient
 # (4 with 1.5 at phi 0.82, 0.86, 0.90 with u 0 and at phi 0.75, u 2e-3; 5
 # with 1.5 at phi 0.75, u 0).
-# At gammadot = 1e-5: two (phi, u), seeds 1 2, the same dt, strain 0.6 with
+# At gammadot = 1e-5: the same twelve (phi, u), seeds 1 2, the same dt, strain 0.6 with
 # 0.2 of transient, each started from the final state of its seed's
 # gammadot = 1e-4, dt = 0.05 run. Samples every 6 time units (sample_every =
 # 6 gammadot), a whole number of steps at every dt, so that the time series
 # resolves the dissipation's bursts and the closed energy balance can be
-# integrated. Each run's CPU time goes to its folder's time.txt
+# integrated; every run keeps the energy ledger (docs/energy-ledger.md),
+# whose closed balance has no quadrature noise. Each run's CPU time goes to its folder's time.txt
 # (/usr/bin/time -v).
 set -euo pipefail
 BIN=${BIN:-rheodisk}
@@ -50,7 +51,7 @@ write_run() {
     potential: HarmonicAttractive(u: $u),
     shear_rate: $g,
     integrator: (dt: $dt),
-    run: (strain: $strain, transient: $transient, sample_every: $every, blocks: 16, checkpoint_every: 0.5),
+    run: (strain: $strain, transient: $transient, sample_every: $every, blocks: 16, checkpoint_every: 0.5, energy_ledger: true),
     $start_field
     seed: $seed,
 )
@@ -84,8 +85,8 @@ list_1e4() {
 }
 
 list_1e5() {
-    for pu in "0.82 2e-2" "0.90 2e-3"; do
-        set -- $pu
+    for pu in $POINTS_1E4; do
+        set -- ${pu%%:*} ${pu##*:}
         for seed in $SEEDS; do
             for dt in $DTS; do
                 local d="$OUT/gd1e-5/phi${1}_u${2}_s${seed}_dt${dt}"

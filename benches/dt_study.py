@@ -10,10 +10,11 @@ same seeds (two seeds, their means combined):
   (X_dt - X_ref) / sqrt(err_dt^2 + err_ref^2), each err the summary's block
   error of the seed mean (seed errors added in quadrature, halved);
 - the energy balance: the summary's ratio of means, and the closed balance
-  `(int P dt - Delta E) / int D dt` over the averaging window from the time
-  series (trapezoidal rule over the samples; E = N (e_pot + e_kin)); its gap
-  `1 - closed` is the scheme's discretisation error plus the quadrature's
-  noise, the latter the same at every dt;
+  `(int P dt - Delta E) / int D dt` over the averaging window: the summary's
+  `energy_ledger` (integrated at every step) when the run kept the ledger,
+  else from the time series (trapezoidal rule over the samples;
+  E = N (e_pot + e_kin)), whose gap `1 - closed` is the scheme's
+  discretisation error plus the quadrature's noise;
 - the stress autocorrelation time `tau` (strain units; the integral of the
   normalised autocorrelation of sigma over the window up to its first zero);
 - the stress drops: every run of consecutive decreases of sigma is one drop
@@ -122,6 +123,11 @@ def load_run(folder):
     idx = np.nonzero((ts["strain"] >= lo_strain - 1e-9) & (ts["strain"] <= hi_strain + 1e-9))[0]
     lo, hi = idx[0], idx[-1]
     closed, closed_err = closed_balance(ts, lo, hi)
+    # A run with the energy ledger (run.energy_ledger) has the closed balance
+    # integrated at every step: no quadrature noise.
+    ledger = s.get("energy_ledger")
+    if ledger is not None:
+        closed, closed_err = ledger["closed"], ledger["error"]
     sig = ts["sigma"][lo : hi + 1]
     dstrain = float(np.median(np.diff(ts["strain"])))
     cpu = cpu_seconds(os.path.join(folder, "time.txt"))
