@@ -274,3 +274,61 @@ fn a_ledger_run_stopped_and_resumed_gives_the_same_bits() {
         }
     }
 }
+
+/// Stress control feeds the box the stress of every step, from the light
+/// sums between samples: sampled at every step, the rate follows the feed
+/// law `gammadot' = gammadot + dt (sigma_0 - sigma) / mu` with the stress of
+/// the full sums (`Sample::sigma`, the DPD thermostat's pair virial
+/// included), and a run sampled every 20 steps ends in the same state, bit
+/// for bit, for each scheme and with the thermostat.
+#[test]
+fn stress_control_from_the_light_sums_has_the_bits_of_the_full_sums() {
+    let (sigma0, inertia) = (2e-3, 2.0);
+    let cases = [
+        (Scheme::ImplicitDamping, ThermostatSpec::None),
+        (Scheme::VelocityVerlet, ThermostatSpec::None),
+        (
+            Scheme::ImplicitDamping,
+            ThermostatSpec::Dpd {
+                temperature: 1e-4,
+                friction: 0.5,
+                cutoff: None,
+            },
+        ),
+    ];
+    for (scheme, thermostat) in cases {
+        let what = format!("{scheme:?}, {thermostat:?}");
+        let run = |every: u64| {
+            let mut cfg = config(scheme, false, false, every);
+            cfg.thermostat = thermostat;
+            let mut sim = cfg.simulation(None).unwrap();
+            sim.advance(100, &mut |_| {}).unwrap();
+            sim.dynamics_mut()
+                .change_shear_drive(&mut |b| b.hold_stress(sigma0, inertia))
+                .unwrap();
+            // (sigma of the full sums, the rate after the step's feed).
+            let mut feed = Vec::new();
+            sim.advance(STEPS, &mut |snap| {
+                feed.push((Sample::from_snapshot(snap).sigma, snap.shear_rate));
+            })
+            .unwrap();
+            (sim.dynamics().state_json(), feed)
+        };
+        let ((full, feed), (light, _)) = (run(1), run(20));
+        let dt = config(scheme, false, false, 1).integrator.dt;
+        for w in feed.windows(2) {
+            let ((_, before), (sigma, after)) = (w[0], w[1]);
+            let expected = dt * (sigma0 - sigma) / inertia;
+            assert!(
+                ((after - before) - expected).abs() <= 1e-9 * expected.abs().max(1e-9),
+                "{what}: the rate moved by {} where sigma {sigma} gives {expected}",
+                after - before
+            );
+        }
+        assert!(
+            (feed[feed.len() - 1].1 - RATE).abs() > 1e-6,
+            "{what}: the rate did not move"
+        );
+        assert_eq!(full, light, "{what}: sampling changed the trajectory");
+    }
+}

@@ -473,9 +473,9 @@ where
 /// `OBSERVE`, returns the pair sums (the dissipative ones at `vel`). With
 /// `SPLIT` (the pairwise split), the force is the conservative one alone,
 /// `vel` is not read; the dissipative sums are then the sweep's to add.
-/// With `LEDGER` and not `OBSERVE`, returns only what the energy ledger
-/// needs: the `xy` virials and (without `COLLECT`) the dissipated power
-/// (the full sums' values, summed in another order).
+/// With `LEDGER` and not `OBSERVE`, returns only the light sums of the
+/// energy ledger and of stress control: the `xy` virials and (without
+/// `COLLECT`) the dissipated power, with the full sums' bits.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn pair_pass<
@@ -569,29 +569,15 @@ where
                 }
                 sums.interacting += blk.inside[k] as u64;
                 sums.overlapping += blk.overlap[k] as u64;
-            }
-        }
-        if LEDGER && !OBSERVE {
-            // The xy parts of the virials above, four partial sums each
-            // over the block's contiguous arrays.
-            let (mut wc, mut wd, mut power) =
-                (Lanes::default(), Lanes::default(), Lanes::default());
-            for_lanes(
-                m.min(BLOCK),
-                #[inline(always)]
-                |k, l| {
-                    let (x, fcy) = (blk.dx[k], blk.fcy[k]);
-                    wc.0[l] += x * fcy;
-                    if !COLLECT {
-                        wd.0[l] += x * (blk.fy[k] - fcy);
-                        power.0[l] += blk.dissipation[k];
-                    }
-                },
-            );
-            sums.virial_conservative[2] += wc.total();
-            if !COLLECT {
-                sums.virial_dissipative[2] += wd.total();
-                sums.dissipation += power.total();
+            } else if LEDGER {
+                // The xy parts of the virials above, in the same order and
+                // so with the same bits.
+                let (x, fcy) = (blk.dx[k], blk.fcy[k]);
+                sums.virial_conservative[2] += x * fcy;
+                if !COLLECT {
+                    sums.virial_dissipative[2] += x * (f.y - fcy);
+                    sums.dissipation += blk.dissipation[k];
+                }
             }
         }
         if COLLECT {

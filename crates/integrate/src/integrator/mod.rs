@@ -153,6 +153,8 @@ pub struct Integrator<P, D, B> {
     /// (the light sums of [`step::Integrator::step_with`] between
     /// observations).
     ledger_sums: PairSums,
+    /// The `xy` virial of the last thermostat update's pair impulses.
+    thermostat_virial_xy: f64,
     info: StepInfo,
     /// The units of parallel work, and the order of every sum.
     stripes: Stripes,
@@ -256,6 +258,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
             strain_marks: [(0.0, 0.0); 2],
             sums: PairSums::default(),
             ledger_sums: PairSums::default(),
+            thermostat_virial_xy: 0.0,
             info: StepInfo::default(),
             stripes: Stripes::new(n),
             per_stripe: Vec::new(),
@@ -511,24 +514,10 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         observe: bool,
         defer: bool,
     ) -> Result<(), IntegrateError> {
-        if self.state.boundary.controls_stress() {
-            // The controlled rate needs the stress of every step, with the
-            // step's velocities whole.
-            if self.state.ledger.is_some() {
-                self.step_with_ledger::<true>(team)?;
-            } else {
-                self.step_with::<true, false>(team, false)?;
-            }
-            let sigma = self.shear_stress();
-            let dt = self.dt;
-            self.state.boundary.feed_stress(dt, sigma);
-            Ok(())
-        } else if self.state.ledger.is_some() {
-            if observe {
-                self.step_with_ledger::<true>(team)
-            } else {
-                self.step_with_ledger::<false>(team)
-            }
+        if self.state.boundary.controls_stress() || self.state.ledger.is_some() {
+            // The controlled rate needs the stress of every step, the
+            // ledger its power and dissipation.
+            self.step_with_light_sums(team, observe)
         } else if observe {
             self.step_with::<true, false>(team, defer).map(drop)
         } else {
@@ -541,6 +530,11 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
     /// dissipative pair virials, over the box area (the same sum as
     /// `rheodisk_observe::Sample`'s `sigma`).
     pub fn shear_stress(&self) -> f64 {
+        self.stress_of(&self.sums)
+    }
+
+    /// The shear stress of the current velocities and the pair sums `sums`.
+    fn stress_of(&self, sums: &PairSums) -> f64 {
         let p = &self.state.particles;
         let kinetic: f64 = p
             .vel
@@ -550,7 +544,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
             .filter(|&(i, _)| p.is_mobile(i))
             .map(|(_, (c, m))| m * c.x * c.y)
             .sum();
-        let w = self.sums.virial_conservative[2] + self.sums.virial_dissipative[2];
+        let w = sums.virial_conservative[2] + sums.virial_dissipative[2];
         -(kinetic + w) / self.state.boundary.area()
     }
 

@@ -51,6 +51,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
                 *w += v;
             }
         }
+        self.thermostat_virial_xy = virial[2];
         if p.vel.iter().any(|c| !(c.x.is_finite() && c.y.is_finite())) {
             return Err(self.non_finite());
         }
@@ -81,24 +82,37 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         [power_in, sums.dissipation]
     }
 
-    /// One step with the energy ledger open: the step (observing when
-    /// `OBSERVE`, else with the ledger's light sums), then the ledger's
-    /// trapezoid.
-    pub(super) fn step_with_ledger<const OBSERVE: bool>(
+    /// One step that needs the light sums of every step (the energy
+    /// ledger, or a stress-controlled box): the step (observing when
+    /// `observe`), then the ledger's trapezoid and the stress fed to the
+    /// box. The velocities end whole (no deferred half-kick): the kinetic
+    /// stress needs them.
+    pub(super) fn step_with_light_sums(
         &mut self,
         team: &Team<'_>,
+        observe: bool,
     ) -> Result<(), IntegrateError> {
-        // The kinetic stress needs the step's velocities whole: no deferred
-        // half-kick.
-        let heat = if OBSERVE {
+        let heat = if observe {
             self.step_with::<true, false>(team, false)?
         } else {
             self.step_with::<false, true>(team, false)?
         };
-        let power = self.ledger_power_at(&self.ledger_sums);
         let dt = self.dt;
-        if let Some(l) = &mut self.state.ledger {
-            l.add_step(dt, power, heat);
+        if self.state.ledger.is_some() {
+            let power = self.ledger_power_at(&self.ledger_sums);
+            if let Some(l) = &mut self.state.ledger {
+                l.add_step(dt, power, heat);
+            }
+        }
+        if self.state.boundary.controls_stress() {
+            // The stress of the step, the thermostat's pair virial included:
+            // the full sums' bits, from the light ones.
+            let mut sums = self.ledger_sums;
+            if self.thermostat.is_some() {
+                sums.virial_dissipative[2] += self.thermostat_virial_xy;
+            }
+            let sigma = self.stress_of(&sums);
+            self.state.boundary.feed_stress(dt, sigma);
         }
         Ok(())
     }
@@ -172,13 +186,16 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
                     residual: solved.residual2.sqrt(),
                 });
             }
-            if LEDGER && !OBSERVE {
+            if LEDGER && !OBSERVE && !self.state.boundary.controls_stress() {
                 let [xy, power] = self.ledger_damping(team);
                 self.ledger_sums = sums;
                 self.ledger_sums.virial_dissipative[2] = xy;
                 self.ledger_sums.dissipation = power;
             }
-            if OBSERVE {
+            // Observing, or controlling the stress (which needs the bits
+            // of the full sums): the damped pairs' sums at the solved
+            // velocities.
+            if OBSERVE || (LEDGER && self.state.boundary.controls_stress()) {
                 let mut sums = sums;
                 let p = &self.state.particles;
                 sums.virial_dissipative = [0.0; 3];
@@ -194,7 +211,9 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
                     );
                 }
                 self.ledger_sums = sums;
-                self.sums = sums;
+                if OBSERVE {
+                    self.sums = sums;
+                }
             }
             if !solved.finite_check.is_finite() {
                 return Err(self.non_finite());
