@@ -289,7 +289,7 @@ pub struct RunSpec {
     /// thermostat's heat at every step (the energy ledger,
     /// docs/energy-ledger.md): the time series gains the columns `work_in`,
     /// `dissipated` and `heat_in`, the summary the closed balance
-    /// `energy_ledger`. Costs about a tenth of a step; the trajectory is the
+    /// `energy_ledger`. Costs about an eighth of a step; the trajectory is the
     /// same, bit for bit.
     pub energy_ledger: bool,
 }

@@ -361,7 +361,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
     /// With `on`, opens the energy ledger ([`EnergyLedger`]) unless the
     /// state carries one already (a resumed checkpoint), which then goes on;
     /// without, closes any the state carries. With the ledger, every step
-    /// adds its work, dissipation and heat, for about a tenth of the cost
+    /// adds its work, dissipation and heat, for about an eighth of the cost
     /// of an unobserved step (docs/energy-ledger.md); the trajectory is the
     /// same, bit for bit.
     ///
