@@ -294,6 +294,8 @@ mod tests {
             slow_fraction: None,
             slow_fraction_err: None,
             rate_ratio: None,
+            energy_ledger_closed: None,
+            energy_ledger_err: None,
             wall_seconds: 0.0,
             started_from: String::new(),
             steps: 1,

@@ -9,6 +9,8 @@
 //! point's run); `energy_balance` (power in over power dissipated);
 //! `slow_fraction, slow_fraction_err, rate_ratio` (the band measure of
 //! points run with `run.profile_slabs`, empty for the others);
+//! `energy_ledger_closed, energy_ledger_err` (the closed energy balance of
+//! points run with `run.energy_ledger`, empty for the others);
 //! `wall_seconds`; `started_from` (`packing`, or the id of the point whose
 //! final state the run started from); `steps`; `id` (the point's directory).
 
@@ -76,6 +78,14 @@ pub struct TableRow {
     /// slab rate, frame by frame; about 1 for homogeneous flow.
     #[serde(default)]
     pub rate_ratio: Option<f64>,
+    /// Points with `run.energy_ledger` (empty otherwise): the window's
+    /// closed energy balance from the work and dissipation integrated at
+    /// every step (docs/energy-ledger.md).
+    #[serde(default)]
+    pub energy_ledger_closed: Option<f64>,
+    /// Its standard error over the blocks.
+    #[serde(default)]
+    pub energy_ledger_err: Option<f64>,
     /// Wall time of the point's run, seconds.
     pub wall_seconds: f64,
     /// `packing`, or the id of the point it started from.
@@ -112,6 +122,8 @@ impl TableRow {
             slow_fraction: s.band.map(|b| b.slow_fraction.mean),
             slow_fraction_err: s.band.map(|b| b.slow_fraction.err),
             rate_ratio: s.band.map(|b| b.rate_ratio.mean),
+            energy_ledger_closed: s.energy_ledger.map(|b| b.closed),
+            energy_ledger_err: s.energy_ledger.map(|b| b.error),
             wall_seconds: s.wall_seconds,
             started_from: point.started_from(),
             steps: s.steps,
@@ -134,7 +146,7 @@ pub fn to_csv(rows: &[TableRow]) -> String {
 }
 
 /// Column names, in order.
-pub const COLUMNS: [&str; 26] = [
+pub const COLUMNS: [&str; 28] = [
     "phi",
     "u",
     "gammadot",
@@ -157,6 +169,8 @@ pub const COLUMNS: [&str; 26] = [
     "slow_fraction",
     "slow_fraction_err",
     "rate_ratio",
+    "energy_ledger_closed",
+    "energy_ledger_err",
     "wall_seconds",
     "started_from",
     "steps",

@@ -60,6 +60,8 @@ fn row(phi: f64, u: f64, gammadot: f64, sigma: f64, z: f64) -> TableRow {
         slow_fraction: None,
         slow_fraction_err: None,
         rate_ratio: None,
+        energy_ledger_closed: None,
+        energy_ledger_err: None,
         wall_seconds: 1.0,
         started_from: "packing".into(),
         steps: 1000,

@@ -99,6 +99,8 @@ fn fixture_rows() -> Vec<TableRow> {
                     slow_fraction: None,
                     slow_fraction_err: None,
                     rate_ratio: None,
+                    energy_ledger_closed: None,
+                    energy_ledger_err: None,
                     wall_seconds: 1.0,
                     started_from: previous.clone().unwrap_or_else(|| "packing".into()),
                     steps: (10.0 * 1.0 / g).round() as u64,
