@@ -26,6 +26,7 @@ pub mod config;
 mod error;
 mod packing;
 pub mod protocol;
+mod records;
 pub mod run;
 mod simulation;
 mod summary;

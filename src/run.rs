@@ -20,9 +20,7 @@ use crate::config::{BoundarySpec, Drive, RunConfig};
 use crate::{Error, Simulation};
 use rheodisk_boundary::{Boundary, LeesEdwards, ShearDrive, Walls};
 use rheodisk_integrate::{Particles, StepInfo};
-use rheodisk_observe::{
-    LedgerSample, Observer, Profile, ProfileFrame, Sample, Snapshot, WallSample,
-};
+use rheodisk_observe::{Observer, Profile, ProfileFrame, Sample, Snapshot};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -44,17 +42,10 @@ pub const OSCILLATION_FILE: &str = "oscillation.csv";
 /// sample (`strain,time,t_kin,t_conf`).
 pub const TEMPERATURE_FILE: &str = "temperature.csv";
 
-/// The temperatures of the samples as CSV text ([`TEMPERATURE_FILE`]).
-pub fn temperature_csv(samples: &[Sample], temperatures: &[[f64; 2]]) -> String {
-    let mut out = String::from("strain,time,t_kin,t_conf\n");
-    for (s, [kin, conf]) in samples.iter().zip(temperatures) {
-        out.push_str(&format!("{:e},{:e},{kin:e},{conf:e}\n", s.strain, s.time));
-    }
-    out
-}
-
 pub use crate::checkpoint::{Checkpoint, PERFORMANCE_FIELDS, state_checksum};
 use crate::checkpoint::{verify_checkpoint, verify_checkpoint_allowing};
+use crate::records::Records;
+pub use crate::records::{temperature_csv, timeseries_csv, timeseries_csv_with};
 use crate::summary::stage_summaries;
 pub use crate::summary::{
     CreepSummary, CycleEstimate, OscillationSummary, StageSummary, StartupSummary, Summary,
@@ -100,51 +91,6 @@ fn read(path: &Path) -> Result<String, Error> {
         path: path.to_owned(),
         source,
     })
-}
-
-/// The time series as CSV text.
-pub fn timeseries_csv(samples: &[Sample]) -> String {
-    timeseries_csv_with(samples, false, false, &[])
-}
-
-/// The time series as CSV text: [`Sample::COLUMNS`], then with `walls` the
-/// walls' columns ([`WallSample::COLUMNS`]), with `ledger` the energy
-/// ledger's ([`LedgerSample::COLUMNS`]), then with `stages` (one per
-/// sample) the column `stage`.
-pub fn timeseries_csv_with(
-    samples: &[Sample],
-    walls: bool,
-    ledger: bool,
-    stages: &[u32],
-) -> String {
-    let mut header: Vec<&str> = Sample::COLUMNS.to_vec();
-    if walls {
-        header.extend(WallSample::COLUMNS);
-    }
-    if ledger {
-        header.extend(LedgerSample::COLUMNS);
-    }
-    let staged = !stages.is_empty();
-    if staged {
-        header.push("stage");
-    }
-    let mut out = header.join(",");
-    out.push('\n');
-    for (k, s) in samples.iter().enumerate() {
-        let mut row: Vec<String> = s.values().iter().map(|v| format!("{v:e}")).collect();
-        if walls {
-            row.extend(s.walls.values().iter().map(|v| format!("{v:e}")));
-        }
-        if ledger {
-            row.extend(s.ledger.values().iter().map(|v| format!("{v:e}")));
-        }
-        if staged {
-            row.push(stages.get(k).map_or(String::new(), |i| i.to_string()));
-        }
-        out.push_str(&row.join(","));
-        out.push('\n');
-    }
-    out
 }
 
 /// A run folder and what was computed in it.
@@ -611,8 +557,16 @@ fn execute(
         None => None,
     };
     let blocks = config.run.blocks;
+    let mut records = Records::new(
+        &samples,
+        &sample_stages,
+        &temperatures,
+        walls,
+        config.run.energy_ledger,
+        staged,
+    );
     let save = |sim: &Simulation,
-                samples: &[Sample],
+                records: &Records,
                 temperatures: &[[f64; 2]],
                 stages: &[u32],
                 profile: &Option<Profile>,
@@ -629,7 +583,7 @@ fn execute(
             state_checksum: Some(state_checksum(&state)),
             counters_before: counters(sim),
             state,
-            samples: samples.to_vec(),
+            samples: Vec::new(),
             wall_seconds: wall,
             profile: profile.clone(),
             strain_origin,
@@ -641,17 +595,14 @@ fn execute(
         if thermal {
             write_atomic(
                 &dir.join(TEMPERATURE_FILE),
-                temperature_csv(samples, temperatures).as_bytes(),
+                records.temperatures().as_bytes(),
             )?;
         }
         write_atomic(
             &dir.join(CHECKPOINT_FILE),
-            serde_json::to_string(&cp).expect("serialises").as_bytes(),
+            records.checkpoint_json(&cp).as_bytes(),
         )?;
-        write_atomic(
-            &dir.join(TIMESERIES_FILE),
-            timeseries_csv_with(samples, walls, config.run.energy_ledger, stages).as_bytes(),
-        )
+        write_atomic(&dir.join(TIMESERIES_FILE), records.timeseries().as_bytes())
     };
     let checkpoint_steps = per_sample * samples_per_checkpoint;
     // Steps of one batch: whole samples, about BATCH_ATOM_STEPS atom-steps.
@@ -687,12 +638,20 @@ fn execute(
             let mut sample = Sample::from_snapshot(s);
             sample.strain -= strain_origin;
             samples.push(sample);
-            if thermal && let Some(t) = s.pairs.temperatures() {
-                temperatures.push([t.kinetic, t.configurational]);
+            let temperature = if thermal {
+                s.pairs
+                    .temperatures()
+                    .map(|t| [t.kinetic, t.configurational])
+            } else {
+                None
+            };
+            if let Some(t) = temperature {
+                temperatures.push(t);
             }
             if staged {
                 sample_stages.push(stage.index as u32);
             }
+            records.push(&sample, Some(stage.index as u32), temperature);
             let strain = sample.strain;
             if let Some(p) = profile.as_mut() {
                 p.observe(s);
@@ -723,11 +682,7 @@ fn execute(
         let outcome = outcome.and(written);
         if let Err(e) = outcome {
             // Keep what was computed: the time series up to the failure.
-            write_atomic(
-                &dir.join(TIMESERIES_FILE),
-                timeseries_csv_with(&samples, walls, config.run.energy_ledger, &sample_stages)
-                    .as_bytes(),
-            )?;
+            write_atomic(&dir.join(TIMESERIES_FILE), records.timeseries().as_bytes())?;
             return Err(e);
         }
         if let Some(w) = sim.dynamics().snapshot().walls {
@@ -739,7 +694,7 @@ fn execute(
         if since_save == checkpoint_steps || steps == stage.end || stopping {
             save(
                 &sim,
-                &samples,
+                &records,
                 &temperatures,
                 &sample_stages,
                 &profile,
