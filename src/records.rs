@@ -250,17 +250,7 @@ mod tests {
         staged: bool,
         stages: &[u32],
     ) -> String {
-        let mut header: Vec<&str> = Sample::COLUMNS.to_vec();
-        if walls {
-            header.extend(WallSample::COLUMNS);
-        }
-        if ledger {
-            header.extend(LedgerSample::COLUMNS);
-        }
-        if staged {
-            header.push("stage");
-        }
-        let mut out = header.join(",") + "\n";
+        let mut out = timeseries_header(walls, ledger, staged);
         for (k, x) in s.iter().enumerate() {
             let mut row: Vec<String> = x.values().iter().map(|v| format!("{v:e}")).collect();
             if walls {
