@@ -117,7 +117,6 @@ pub(crate) struct Records {
     temperatures: String,
     /// The samples as `checkpoint.json` holds them, comma-separated.
     samples_json: String,
-    samples: usize,
 }
 
 /// Where a checkpoint's samples go in its JSON text: `Checkpoint`'s fields
@@ -142,7 +141,6 @@ impl Records {
             timeseries: timeseries_header(walls, ledger, staged),
             temperatures: String::from("strain,time,t_kin,t_conf\n"),
             samples_json: String::new(),
-            samples: 0,
         };
         for (k, s) in samples.iter().enumerate() {
             r.push(s, stages.get(k).copied(), temperatures.get(k).copied());
@@ -157,12 +155,11 @@ impl Records {
         if let Some(t) = temperature {
             push_temperature_row(&mut self.temperatures, s, t);
         }
-        if self.samples > 0 {
+        if !self.samples_json.is_empty() {
             self.samples_json.push(',');
         }
         self.samples_json
             .push_str(&serde_json::to_string(s).expect("a sample serialises"));
-        self.samples += 1;
     }
 
     /// `timeseries.csv`.
