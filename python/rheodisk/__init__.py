@@ -251,6 +251,55 @@ def _to_json(value: Any) -> Any:
     return value
 
 
+def _vector(name: str, values: Any) -> np.ndarray:
+    """``values`` as a 1-D float array; TypeError naming ``name`` for values
+    that are not real numbers, ValueError for another shape."""
+    a = np.asarray(values)
+    if a.dtype.kind not in "iuf":
+        raise TypeError(f"{name}: dtype {a.dtype}; allowed: real numbers (int or float)")
+    if a.ndim != 1:
+        raise ValueError(f"{name}: shape {a.shape}; allowed: one value a point, shape (n,)")
+    return a.astype(float)
+
+
+# The disk arrays of a state: name, columns (0 for one value a disk).
+_STATE_ARRAYS = (("pos", 2), ("vel", 2), ("correction", 2), ("diameter", 0), ("mass", 0), ("id", 0))
+
+
+def _check_state(state: Any) -> None:
+    """A state's disk arrays have one row a disk, of the shape and dtype the
+    engine reads; TypeError or ValueError naming the array otherwise."""
+    if not isinstance(state, dict) or not isinstance(state.get("particles"), dict):
+        raise TypeError(
+            f"state: {type(state).__name__}; allowed: a dict with 'particles' (Simulation.state())"
+        )
+    particles = state["particles"]
+    pos = np.asarray(particles.get("pos", []))
+    n = len(pos)
+    for key, columns in _STATE_ARRAYS:
+        if key not in particles:
+            continue
+        a = np.asarray(particles[key])
+        name = f"state['particles']['{key}']"
+        if a.size and a.dtype.kind not in "iuf":
+            raise TypeError(f"{name}: dtype {a.dtype}; allowed: real numbers")
+        shape = (n, columns) if columns else (n,)
+        if key == "correction" and a.size == 0:
+            continue
+        if a.shape != shape:
+            allowed = f"(N, {columns})" if columns else "(N,)"
+            raise ValueError(
+                f"{name}: shape {a.shape}; allowed: {allowed} with N = {n}, the disks of 'pos'"
+            )
+        if key == "id" and a.dtype.kind not in "iu":
+            raise TypeError(f"{name}: dtype {a.dtype}; allowed: integers")
+    force = np.asarray(state.get("force", []))
+    if force.size and force.shape != (n, 2):
+        raise ValueError(
+            f"state['force']: shape {force.shape}; allowed: (N, 2) with N = {n}, or empty"
+        )
+
+
 def _frame(cols: Dict[str, np.ndarray]):
     """Columns as a pandas DataFrame, or the dict itself without pandas."""
     try:
@@ -318,6 +367,8 @@ class Simulation:
         **keywords: Any,
     ):
         self.config: Config = make_config(config, **keywords)
+        if state is not None:
+            _check_state(state)
         state_json = None if state is None else json.dumps(_to_json(state))
         self._engine = _rheodisk.Engine(json.dumps(self.config), state_json)
         self.progress = progress
@@ -461,14 +512,14 @@ def fit(data, sigma=None, err=None, *, model: str = "herschel-bulkley",
     whole ``report``."""
     if sigma is None:
         table = data
-        gammadot = np.asarray(table["gammadot"], dtype=float)
-        sigma = np.asarray(table["sigma"], dtype=float)
+        gammadot = _vector("gammadot", table["gammadot"])
+        sigma = _vector("sigma", table["sigma"])
         if err is None and "sigma_err" in table:
-            err = np.asarray(table["sigma_err"], dtype=float)
+            err = table["sigma_err"]
     else:
-        gammadot = np.asarray(data, dtype=float)
-        sigma = np.asarray(sigma, dtype=float)
-    err_list = None if err is None else np.asarray(err, dtype=float).tolist()
+        gammadot = _vector("gammadot", data)
+        sigma = _vector("sigma", sigma)
+    err_list = None if err is None else _vector("err", err).tolist()
     out = json.loads(
         _rheodisk.fit_flow(gammadot.tolist(), sigma.tolist(), err_list, model, residual, seeds)
     )

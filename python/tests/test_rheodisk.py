@@ -180,6 +180,45 @@ def test_bad_values_name_the_field_the_value_and_what_is_allowed(tmp_path):
         assert str(e.value) in out.stderr, (str(e.value), out.stderr)
 
 
+def test_wrong_array_shapes_and_dtypes_raise_naming_the_array():
+    # fit: one value a point, real numbers, equal lengths.
+    rates, stresses = np.array([1e-4, 1e-3, 1e-2]), np.array([1e-3, 2e-3, 5e-3])
+    with pytest.raises(ValueError) as e:
+        rheodisk.fit(rates.reshape(3, 1), stresses)
+    assert "gammadot" in str(e.value) and "(3, 1)" in str(e.value)
+    with pytest.raises(TypeError) as e:
+        rheodisk.fit(rates, np.array(["a", "b", "c"]))
+    assert "sigma" in str(e.value) and "dtype" in str(e.value)
+    with pytest.raises(TypeError) as e:
+        rheodisk.fit(rates, stresses, np.array([True, False, True]))
+    assert "err" in str(e.value)
+    with pytest.raises(ValueError) as e:
+        rheodisk.fit(rates, stresses[:2])
+    assert "2 stresses" in str(e.value)
+    # A state: one row a disk, of the engine's shapes and dtypes.
+    sim = rheodisk.Simulation(short_config(n=64), progress=False)
+    good = sim.state()
+    n = len(good["particles"]["pos"])
+    bad_cases = [
+        ("pos", np.zeros((n, 3)), ValueError, f"({n}, 3)"),
+        ("vel", np.zeros((n - 1, 2)), ValueError, f"({n - 1}, 2)"),
+        ("diameter", np.ones((n, 1)), ValueError, f"({n}, 1)"),
+        ("mass", np.array(["1"] * n), TypeError, "dtype"),
+        ("id", np.arange(n, dtype=float), TypeError, "integers"),
+    ]
+    for key, value, kind, shown in bad_cases:
+        state = sim.state()
+        state["particles"][key] = value
+        with pytest.raises(kind) as e:
+            rheodisk.Simulation(short_config(n=64), state=state, progress=False)
+        assert f"['{key}']" in str(e.value) and shown in str(e.value), str(e.value)
+    with pytest.raises(TypeError):
+        rheodisk.Simulation(short_config(n=64), state=[1, 2], progress=False)
+    # The good state still goes in.
+    again = rheodisk.Simulation(short_config(n=64), state=good, progress=False)
+    np.testing.assert_array_equal(again.positions, sim.positions)
+
+
 def _ron_with_phi(phi):
     """The default run file's RON with another phi (to_ron would refuse a bad one)."""
     good = rheodisk.default_config()
