@@ -287,6 +287,11 @@ mod tests {
     }
 
     proptest! {
+        #![proptest_config(ProptestConfig {
+            failure_persistence: None,
+            ..ProptestConfig::default()
+        })]
+
         /// The records grown one sample at a time are the files written
         /// whole from all samples, byte for byte, and the checkpoint's text
         /// reads back to the same bits.
