@@ -256,7 +256,16 @@ def _vector(name: str, values: Any) -> np.ndarray:
     that are not real numbers, ValueError for another shape."""
     a = np.asarray(values)
     if a.dtype.kind not in "iuf":
-        raise TypeError(f"{name}: dtype {a.dtype}; allowed: real numbers (int or float)")
+        # Object columns of numbers (pandas' nullable floats) convert; text
+        # and booleans do not.
+        try:
+            if a.dtype.kind == "b":
+                raise TypeError
+            a = a.astype(float)
+        except (TypeError, ValueError):
+            raise TypeError(
+                f"{name}: dtype {a.dtype}; allowed: real numbers (int or float)"
+            ) from None
     if a.ndim != 1:
         raise ValueError(f"{name}: shape {a.shape}; allowed: one value a point, shape (n,)")
     return a.astype(float)
@@ -283,9 +292,9 @@ def _check_state(state: Any) -> None:
         name = f"state['particles']['{key}']"
         if a.size and a.dtype.kind not in "iuf":
             raise TypeError(f"{name}: dtype {a.dtype}; allowed: real numbers")
-        shape = (n, columns) if columns else (n,)
         if key == "correction" and a.size == 0:
             continue
+        shape = (n, columns) if columns else (n,)
         if a.shape != shape:
             allowed = f"(N, {columns})" if columns else "(N,)"
             raise ValueError(
