@@ -9,6 +9,7 @@
 use crate::{ForceEval, Landscape, QuasistaticError};
 use rheodisk_boundary::{Boundary, Vec2};
 use rheodisk_integrate::Particles;
+use rheodisk_integrate::fire::Fire;
 use rheodisk_potential::PairPotential;
 use serde::{Deserialize, Serialize};
 
@@ -236,34 +237,15 @@ fn fire<P: PairPotential, B: Boundary>(
     boundary: &B,
     params: &MinimiseParams,
 ) -> Result<(u64, ForceEval), QuasistaticError> {
-    let (finc, fdec, alpha0, falpha, nmin): (f64, f64, f64, f64, u64) = (1.1, 0.5, 0.1, 0.99, 5);
-    let (dt0, dt_max): (f64, f64) = (0.05, 0.2);
     let n = particles.len();
     let mut force = vec![Vec2::zeros(); n];
     let mut vel = vec![Vec2::zeros(); n];
     let mut eval = landscape.forces(particles, boundary, &mut force)?;
-    let (mut dt, mut alpha, mut since_neg) = (dt0, alpha0, 0u64);
+    let mut fire = Fire::new(0.05, 0.2);
     let mut iterations = 0;
     while eval.max_force >= params.force_tolerance && iterations < params.max_iterations {
         iterations += 1;
-        let power = dot(&force, &vel);
-        if power > 0.0 {
-            let vnorm = dot(&vel, &vel).sqrt();
-            let fnorm = dot(&force, &force).sqrt().max(f64::MIN_POSITIVE);
-            for (v, f) in vel.iter_mut().zip(&force) {
-                *v = *v * (1.0 - alpha) + f * (alpha * vnorm / fnorm);
-            }
-            since_neg += 1;
-            if since_neg > nmin {
-                dt = (dt * finc).min(dt_max);
-                alpha *= falpha;
-            }
-        } else {
-            since_neg = 0;
-            dt *= fdec;
-            alpha = alpha0;
-            vel.iter_mut().for_each(|v| *v = Vec2::zeros());
-        }
+        let dt = fire.mix(&force, &mut vel);
         // Semi-implicit Euler with unit masses, each disk's move capped.
         for (v, f) in vel.iter_mut().zip(&force) {
             *v += f * dt;
