@@ -4,12 +4,13 @@
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use rheodisk::run::Progress;
+use rheodisk::run::{Progress, SUMMARY_FILE};
 use rheodisk_campaign::protocol_table::PROTOCOL_TABLE_FILE;
 use rheodisk_campaign::sweep::{self, Monitor};
 use rheodisk_campaign::table::TABLE_FILE;
 use rheodisk_campaign::{
-    Campaign, Plan, PlannedPoint, ProtocolPoint, ProtocolRow, Start, SweepReport, TableRow, presets,
+    Campaign, Chain, Plan, PlannedPoint, ProtocolPoint, ProtocolRow, Start, SweepReport, TableRow,
+    presets,
 };
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -249,17 +250,82 @@ fn print_plan(plan: &Plan, dir: &Path) {
         );
     }
     let cpu = plan.work() * SECONDS_PER_ATOM_STEP;
+    let wall = plan.makespan(c.jobs, Chain::work) * SECONDS_PER_ATOM_STEP;
     println!(
         "{} points in {} chains, {:.3e} atom-steps: about {:.1} core-hours at {:.0} ns per atom-step \
-         ({:.0} minutes with --jobs {})",
+         ({:.0} minutes with --jobs {}, longest chains first)",
         plan.points().count(),
         plan.chains.len(),
         plan.work(),
         cpu / 3600.0,
         SECONDS_PER_ATOM_STEP * 1e9,
-        cpu / 60.0 / c.jobs as f64,
+        wall / 60.0,
         c.jobs
     );
+    if let Some(m) = Measured::read(plan, dir) {
+        let per = m.seconds / m.work;
+        let left = |chain: &Chain| {
+            chain
+                .points
+                .iter()
+                .filter(|p| !sweep::is_finished(dir, &p.id))
+                .map(PlannedPoint::work)
+                .sum::<f64>()
+        };
+        let rest: f64 = plan.chains.iter().map(left).sum();
+        println!(
+            "measured: {} finished points, {:.3e} atom-steps in {:.0} s of their runs, {:.1} ns per atom-step",
+            m.points,
+            m.work,
+            m.seconds,
+            per * 1e9
+        );
+        if rest > 0.0 {
+            println!(
+                "left: {:.3e} atom-steps, about {:.1} core-hours at the measured cost ({:.0} minutes with --jobs {})",
+                rest,
+                rest * per / 3600.0,
+                plan.makespan(c.jobs, left) * per / 60.0,
+                c.jobs
+            );
+        }
+    }
+}
+
+/// What the finished points of a campaign folder cost: their planned work
+/// and the run time their summaries record.
+struct Measured {
+    points: usize,
+    work: f64,
+    seconds: f64,
+}
+
+impl Measured {
+    /// `None` when no point has finished (or none recorded its time). A
+    /// summary that cannot be read is left out of the sums: the plan only
+    /// reports, and `sweep --collect` names such a file.
+    fn read(plan: &Plan, dir: &Path) -> Option<Self> {
+        let mut m = Self {
+            points: 0,
+            work: 0.0,
+            seconds: 0.0,
+        };
+        for p in plan.points() {
+            let path = sweep::point_dir(dir, &p.id).join(SUMMARY_FILE);
+            let Ok(text) = std::fs::read_to_string(&path) else {
+                continue;
+            };
+            let seconds = serde_json::from_str::<serde_json::Value>(&text)
+                .ok()
+                .and_then(|v| v.get("wall_seconds").and_then(serde_json::Value::as_f64));
+            if let Some(s) = seconds.filter(|s| s.is_finite() && *s >= 0.0) {
+                m.points += 1;
+                m.work += p.work();
+                m.seconds += s;
+            }
+        }
+        (m.points > 0 && m.work > 0.0).then_some(m)
+    }
 }
 
 /// One line on what a protocol point runs.

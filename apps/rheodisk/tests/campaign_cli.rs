@@ -272,3 +272,77 @@ fn a_malformed_campaign_fails_before_any_run() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("paper-quick"));
 }
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for entry in std::fs::read_dir(from).unwrap() {
+        let entry = entry.unwrap();
+        let target = to.join(entry.file_name());
+        if entry.file_type().unwrap().is_dir() {
+            copy_dir(&entry.path(), &target);
+        } else {
+            std::fs::copy(entry.path(), target).unwrap();
+        }
+    }
+}
+
+/// The number just before `unit` on the line of `text` that starts with
+/// `line`.
+fn number_before(text: &str, line: &str, unit: &str) -> f64 {
+    let l = text
+        .lines()
+        .find(|l| l.starts_with(line))
+        .unwrap_or_else(|| panic!("no line {line:?} in\n{text}"));
+    let head = &l[..l
+        .find(unit)
+        .unwrap_or_else(|| panic!("no {unit:?} in {l:?}"))];
+    head.trim_end()
+        .rsplit(' ')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap_or_else(|e| panic!("{l:?}: {e}"))
+}
+
+/// `--plan` on a campaign folder reports what its finished points cost, from
+/// their summaries' run times, and the work left at that cost.
+#[test]
+fn the_plan_of_a_campaign_folder_reports_its_measured_cost() {
+    reference();
+    let dir = fresh_dir("cli-plan-measured");
+    copy_dir(
+        &Path::new(env!("CARGO_TARGET_TMPDIR")).join("cli-reference"),
+        &dir,
+    );
+    let rows = table::read(&dir.join("table.csv")).unwrap();
+    let work = |r: &TableRow| (r.steps * r.n as u64) as f64;
+    let plan = |dir: &Path| {
+        let out = rheodisk(&["sweep", dir.to_str().unwrap(), "--plan"]);
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
+
+    let text = plan(&dir);
+    assert!(text.contains("measured: 6 finished points"), "{text}");
+    let (w, s) = rows
+        .iter()
+        .fold((0.0, 0.0), |(w, s), r| (w + work(r), s + r.wall_seconds));
+    let ns = number_before(&text, "measured:", "ns per atom-step");
+    assert!(
+        (ns - s / w * 1e9).abs() <= 0.05 + 1e-3 * ns,
+        "{ns} against {}",
+        s / w * 1e9
+    );
+    assert!(!text.contains("left:"), "nothing is left: {text}");
+
+    // The last point unfinished: it is the work left, at the others' cost.
+    let last = rows.last().unwrap();
+    std::fs::remove_file(dir.join("workspace").join(&last.id).join("summary.json")).unwrap();
+    let text = plan(&dir);
+    assert!(text.contains("measured: 5 finished points"), "{text}");
+    let left = number_before(&text, "left:", "atom-steps");
+    assert!(
+        (left - work(last)).abs() <= 1e-3 * work(last),
+        "{left} against {}",
+        work(last)
+    );
+}

@@ -247,6 +247,25 @@ impl Plan {
     pub fn work(&self) -> f64 {
         self.chains.iter().map(Chain::work).sum()
     }
+
+    /// The wall time of `jobs` workers that take the chains longest first,
+    /// as [`sweep`](crate::sweep::sweep) does (by the chains' whole work),
+    /// each starting the next chain when it is free: the largest load of
+    /// that list schedule when a chain costs `cost(chain)`. Never below the
+    /// dearest chain, nor below the total over `jobs`.
+    pub fn makespan(&self, jobs: usize, cost: impl Fn(&Chain) -> f64) -> f64 {
+        let mut chains: Vec<&Chain> = self.chains.iter().collect();
+        chains.sort_by(|a, b| b.work().total_cmp(&a.work()));
+        let mut loads = vec![0.0f64; jobs.max(1)];
+        for c in chains {
+            let free = loads
+                .iter_mut()
+                .min_by(|a, b| a.total_cmp(b))
+                .expect("at least one worker");
+            *free += cost(c);
+        }
+        loads.into_iter().fold(0.0, f64::max)
+    }
 }
 
 /// The protocol points of `campaign`, each a chain of its own, ordered by
