@@ -16,9 +16,10 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-/// Seconds per atom-step assumed for the cost estimate of `--plan`: the
-/// whole paper-quick campaign took 1600 core-seconds for 3.1e10 atom-steps
-/// (N = 1000, ImplicitDamping, sampling and checkpoints included).
+/// Seconds per atom-step assumed for the cost estimate of `--plan`, about
+/// what campaigns at N = 1000 measure with sampling and checkpoints
+/// included (README, "Time to result": paper-quick 47 ns, the chains of
+/// paper-fig1a 37-51 ns).
 const SECONDS_PER_ATOM_STEP: f64 = 50e-9;
 
 /// Options of `rheodisk sweep`.
