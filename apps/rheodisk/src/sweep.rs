@@ -4,7 +4,7 @@
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use rheodisk::run::{Progress, SUMMARY_FILE};
+use rheodisk::run::{Progress, SUMMARY_FILE, Summary};
 use rheodisk_campaign::protocol_table::PROTOCOL_TABLE_FILE;
 use rheodisk_campaign::sweep::{self, Monitor};
 use rheodisk_campaign::table::TABLE_FILE;
@@ -316,10 +316,11 @@ impl Measured {
             let Ok(text) = std::fs::read_to_string(&path) else {
                 continue;
             };
-            let seconds = serde_json::from_str::<serde_json::Value>(&text)
-                .ok()
-                .and_then(|v| v.get("wall_seconds").and_then(serde_json::Value::as_f64));
-            if let Some(s) = seconds.filter(|s| s.is_finite() && *s >= 0.0) {
+            let Ok(summary) = serde_json::from_str::<Summary>(&text) else {
+                continue;
+            };
+            let s = summary.wall_seconds;
+            if s.is_finite() && s >= 0.0 {
                 m.points += 1;
                 m.work += p.work();
                 m.seconds += s;

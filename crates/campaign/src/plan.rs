@@ -255,7 +255,7 @@ impl Plan {
     /// dearest chain, nor below the total over `jobs`.
     pub fn makespan(&self, jobs: usize, cost: impl Fn(&Chain) -> f64) -> f64 {
         let mut chains: Vec<&Chain> = self.chains.iter().collect();
-        chains.sort_by(|a, b| b.work().total_cmp(&a.work()));
+        longest_first(&mut chains);
         let mut loads = vec![0.0f64; jobs.max(1)];
         for c in chains {
             let free = loads
@@ -266,6 +266,12 @@ impl Plan {
         }
         loads.into_iter().fold(0.0, f64::max)
     }
+}
+
+/// Orders chains as a sweep starts them: by their whole work, longest
+/// first, so that the campaign ends sooner.
+pub(crate) fn longest_first(chains: &mut [&Chain]) {
+    chains.sort_by(|a, b| b.work().total_cmp(&a.work()));
 }
 
 /// The protocol points of `campaign`, each a chain of its own, ordered by

@@ -350,8 +350,7 @@ fn run_chains(
         ..SweepReport::default()
     };
     monitor.planned(plan, &pending);
-    // Longest chains first: the campaign ends sooner.
-    chains.sort_by(|a, b| b.work().total_cmp(&a.work()));
+    crate::plan::longest_first(&mut chains);
     let queue = Mutex::new(chains.into_iter().collect::<VecDeque<_>>());
     let shared = Shared {
         plan,
