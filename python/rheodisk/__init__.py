@@ -25,6 +25,7 @@ potential and expose it here.
 from __future__ import annotations
 
 import json
+import numbers
 import os
 import sys
 from typing import Any, Dict, Optional, Tuple, Union
@@ -255,17 +256,13 @@ def _vector(name: str, values: Any) -> np.ndarray:
     """``values`` as a 1-D float array; TypeError naming ``name`` for values
     that are not real numbers, ValueError for another shape."""
     a = np.asarray(values)
-    if a.dtype.kind not in "iuf":
-        # Object columns of numbers (pandas' nullable floats) convert; text
-        # and booleans do not.
-        try:
-            if a.dtype.kind == "b":
-                raise TypeError
-            a = a.astype(float)
-        except (TypeError, ValueError):
-            raise TypeError(
-                f"{name}: dtype {a.dtype}; allowed: real numbers (int or float)"
-            ) from None
+    # Object columns of real numbers (pandas' nullable floats without a
+    # missing value) convert; text, even of digits, and booleans do not.
+    numbers_in_objects = a.dtype.kind == "O" and all(
+        isinstance(x, numbers.Real) and not isinstance(x, (bool, np.bool_)) for x in a.flat
+    )
+    if a.dtype.kind not in "iuf" and not numbers_in_objects:
+        raise TypeError(f"{name}: dtype {a.dtype}; allowed: real numbers (int or float)")
     if a.ndim != 1:
         raise ValueError(f"{name}: shape {a.shape}; allowed: one value a point, shape (n,)")
     return a.astype(float)

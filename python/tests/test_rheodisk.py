@@ -190,6 +190,15 @@ def test_wrong_array_shapes_and_dtypes_raise_naming_the_array():
         rheodisk.fit(rates, np.array(["a", "b", "c"]))
     assert "sigma" in str(e.value) and "dtype" in str(e.value)
     with pytest.raises(TypeError) as e:
+        rheodisk.fit(rates, np.array(["1e-3", "2e-3", "5e-3"]))
+    assert "sigma" in str(e.value) and "dtype" in str(e.value)
+    with pytest.raises(TypeError) as e:
+        rheodisk.fit(rates, np.array([1e-3, "2e-3", 5e-3], dtype=object))
+    assert "sigma" in str(e.value)
+    # An object column of numbers (pandas' nullable floats) is the same data.
+    as_objects = rheodisk.fit(rates, stresses.astype(object), model="bingham")
+    assert as_objects["params"] == rheodisk.fit(rates, stresses, model="bingham")["params"]
+    with pytest.raises(TypeError) as e:
         rheodisk.fit(rates, stresses, np.array([True, False, True]))
     assert "err" in str(e.value)
     with pytest.raises(ValueError) as e:
