@@ -432,7 +432,7 @@ impl RunConfig {
             PotentialSpec::HarmonicAttractive { eps, .. } => 2.0 * eps,
             PotentialSpec::Hertzian { eps } => 1.5 * eps * 0.1_f64.sqrt(),
         };
-        2.0 / (12.0 * stiffness / self.system.mass).sqrt()
+        contact_dt_limit(stiffness, self.system.mass)
     }
 
     /// Largest stable timestep of the explicit damping of
@@ -453,8 +453,9 @@ impl RunConfig {
             DampingSpec::Overlap { b } | DampingSpec::FullRange { b } => b,
             DampingSpec::None => 0.0,
         };
-        (self.integrator.scheme == Scheme::VelocityVerlet && b > 0.0)
-            .then(|| self.system.mass / (4.0 * b))
+        (self.integrator.scheme == Scheme::VelocityVerlet)
+            .then(|| damping_dt_limit(b, self.system.mass))
+            .flatten()
     }
 
     /// Checks every field, naming the first bad one.
@@ -497,28 +498,7 @@ impl RunConfig {
             ));
         }
         let dt = self.integrator.dt;
-        check_positive("integrator.dt", dt)?;
-        let limit = self.dt_limit();
-        if dt > limit {
-            return Err(E::out_of_range(
-                "integrator.dt",
-                dt,
-                format!(
-                    "0 < dt <= {limit:.4} (stability limit 2/omega_max of the stiffest contact)"
-                ),
-            ));
-        }
-        if let Some(limit) = self.dt_limit_damping()
-            && dt > limit
-        {
-            return Err(E::out_of_range(
-                "integrator.dt",
-                dt,
-                format!(
-                    "0 < dt <= {limit:.4} with scheme VelocityVerlet: m / (4 b), the stability limit of damping from half-step velocities (ImplicitDamping and PairwiseSplit have none)"
-                ),
-            ));
-        }
+        check_dt(dt, self.dt_limit(), self.dt_limit_damping())?;
         check_positive("integrator.skin", self.integrator.skin)?;
         check_positive("integrator.active_skin", self.integrator.active_skin)?;
         if self.integrator.threads == 0 {
@@ -955,6 +935,48 @@ fn check_positive(field: &str, value: f64) -> Result<(), ConfigError> {
     } else {
         Err(ConfigError::out_of_range(field, value, "finite and > 0"))
     }
+}
+
+/// Largest stable timestep for a contact of stiffness `stiffness` between
+/// disks of mass `mass`: `2 / omega_max` with `omega_max = sqrt(12 k / m)`,
+/// 12 a bound on the effective stiffness of a disk with six contacts acting
+/// together (`2 k` each, reduced mass).
+pub fn contact_dt_limit(stiffness: f64, mass: f64) -> f64 {
+    2.0 / (12.0 * stiffness / mass).sqrt()
+}
+
+/// Largest stable timestep of damping `b` evaluated from half-step
+/// velocities (velocity Verlet), `m / (4 b)`; `None` without damping. See
+/// [`RunConfig::dt_limit_damping`].
+pub fn damping_dt_limit(b: f64, mass: f64) -> Option<f64> {
+    (b > 0.0).then(|| mass / (4.0 * b))
+}
+
+/// Checks `integrator.dt` against the contact's stability limit and, with
+/// velocity Verlet, the damping's: the one check of the run file
+/// ([`RunConfig::validate`]) and of the builder
+/// ([`crate::SimulationBuilder::build`]), with one message.
+pub fn check_dt(dt: f64, contact: f64, damping: Option<f64>) -> Result<(), ConfigError> {
+    check_positive("integrator.dt", dt)?;
+    if dt > contact {
+        return Err(ConfigError::out_of_range(
+            "integrator.dt",
+            dt,
+            format!("0 < dt <= {contact:.4} (stability limit 2/omega_max of the stiffest contact)"),
+        ));
+    }
+    if let Some(limit) = damping
+        && dt > limit
+    {
+        return Err(ConfigError::out_of_range(
+            "integrator.dt",
+            dt,
+            format!(
+                "0 < dt <= {limit:.4} with scheme VelocityVerlet: m / (4 b), the stability limit of damping from half-step velocities (ImplicitDamping and PairwiseSplit have none)"
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// Steps for a strain interval at rate `gammadot` and timestep `dt`, at least 1.

@@ -230,9 +230,36 @@ impl Simulation {
         Ok(())
     }
 
-    /// Advances by `strain` (rounded to whole steps) without a callback.
+    /// The rate the box is sheared at now: the Lees-Edwards rate, or
+    /// between rough walls the wall rate `v_w / l_y`.
+    pub fn drive_rate(&self) -> f64 {
+        let s = self.dynamics.snapshot();
+        s.walls.map_or(s.shear_rate, |w| w.wall_rate())
+    }
+
+    /// Advances by `strain` at the current [`drive_rate`](Self::drive_rate)
+    /// (rounded to whole steps, at least one) without a callback. A box at
+    /// rest (no rate: a periodic box, walls pulled by a force that have not
+    /// moved yet) has no strain clock: advance it by steps.
     pub fn run_for_strain(&mut self, strain: f64) -> Result<(), Error> {
-        let steps = crate::config::steps_for(strain, self.shear_rate, self.dt);
+        let rate = self.drive_rate().abs();
+        if !(strain.is_finite() && strain > 0.0) {
+            return Err(
+                crate::config::ConfigError::out_of_range("strain", strain, "finite and > 0")
+                    .into(),
+            );
+        }
+        if !(rate.is_finite() && rate > 0.0) {
+            return Err(crate::config::ConfigError::out_of_range(
+                "strain",
+                strain,
+                format!(
+                    "a box sheared at a rate (this one's is {rate:e}: advance it by steps instead)"
+                ),
+            )
+            .into());
+        }
+        let steps = crate::config::steps_for(strain, rate, self.dt);
         self.advance(steps, &mut |_| {})
     }
 }
@@ -471,7 +498,10 @@ impl<P: PairPotential + 'static, D: PairDamping + 'static, K: BoundaryChoice>
         self
     }
 
-    /// Validates the setup and builds the simulation.
+    /// Validates the setup and builds the simulation. The timestep is
+    /// checked against the stability limits of the potential's stiffest
+    /// contact and (velocity Verlet) the damping, with the message a run
+    /// file gets ([`crate::config::check_dt`]).
     pub fn build(self) -> Result<Simulation, Error> {
         if !(self.dt.is_finite() && self.dt > 0.0) {
             return Err(crate::config::ConfigError::out_of_range(
@@ -544,6 +574,13 @@ impl<P: PairPotential + 'static, D: PairDamping + 'static, K: BoundaryChoice>
                 ledger: None,
             }
         };
+        check_dt(
+            self.dt,
+            self.scheme,
+            &self.potential,
+            &self.damping,
+            &state.particles,
+        )?;
         let shear_rate = state.boundary.shear_rate();
         let integrator = Integrator::new(
             self.potential,
@@ -567,4 +604,33 @@ impl<P: PairPotential + 'static, D: PairDamping + 'static, K: BoundaryChoice>
             relaxation,
         })
     }
+}
+
+/// The timestep checked against the disks' smallest diameter and mass (the
+/// limits of [`crate::config::check_dt`]).
+fn check_dt<P: PairPotential, D: PairDamping>(
+    dt: f64,
+    scheme: Scheme,
+    potential: &P,
+    damping: &D,
+    particles: &Particles,
+) -> Result<(), Error> {
+    let mass = (0..particles.len())
+        .filter(|&i| particles.is_mobile(i))
+        .map(|i| particles.mass[i])
+        .fold(f64::INFINITY, f64::min);
+    let d = particles.min_diameter();
+    // The damping of a half-overlapping pair: the coefficient in contact.
+    let damping = (scheme == Scheme::VelocityVerlet)
+        .then(|| {
+            let b = damping.coefficient(0.5 * d, d, potential.range(d));
+            crate::config::damping_dt_limit(b, mass)
+        })
+        .flatten();
+    crate::config::check_dt(
+        dt,
+        crate::config::contact_dt_limit(potential.stiffness(d), mass),
+        damping,
+    )?;
+    Ok(())
 }

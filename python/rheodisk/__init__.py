@@ -348,16 +348,24 @@ class _Progress:
 
 
 class Simulation:
-    """One state point in memory: the simulation ``rheodisk run`` builds from the same run file.
+    """One state point: the run ``rheodisk run`` makes of the same run file.
 
-    ``Simulation(config=None, *, state=None, progress=True, **keywords)``:
+    ``Simulation(config=None, *, state=None, out=None, progress=True, **keywords)``:
     ``config`` and the keywords as in :func:`make_config`; ``state`` a
     saved state (:meth:`state`, or a checkpoint's) that the simulation
     continues bit for bit. The packing is built (and relaxed by FIRE if the
-    run file says so) by :meth:`relax` or on the first use.
+    run file says so), or the run file's ``start`` read, by :meth:`relax`
+    or on the first use.
 
-    Samples are taken every ``run.sample_every`` strain; :meth:`timeseries`
-    has them, the same numbers as ``timeseries.csv`` of ``rheodisk run``.
+    The run file's ``stages`` are run in order, with their drives; its
+    outputs too: samples every ``run.sample_every`` strain (:meth:`timeseries`,
+    the same numbers as ``timeseries.csv`` of ``rheodisk run``), local
+    profiles with ``run.profile_slabs``. With ``out``, the simulation writes
+    the run folder ``rheodisk run`` writes (``config.ron``, checkpoints,
+    ``timeseries.csv``, ``profiles.csv``, the trajectory of
+    ``run.trajectory``, and ``summary.json`` at :meth:`finish`), the same
+    files and bits; ``run.trajectory`` needs ``out`` (a ``ConfigError``
+    says so otherwise).
     """
 
     #: Work per call into the engine (atom-steps): a Ctrl-C takes effect
@@ -369,6 +377,7 @@ class Simulation:
         config: Union[None, str, os.PathLike, Config] = None,
         *,
         state: Optional[Dict[str, Any]] = None,
+        out: Union[None, str, os.PathLike] = None,
         progress: bool = True,
         **keywords: Any,
     ):
@@ -376,7 +385,8 @@ class Simulation:
         if state is not None:
             _check_state(state)
         state_json = None if state is None else json.dumps(_to_json(state))
-        self._engine = _rheodisk.Engine(json.dumps(self.config), state_json)
+        self.out = None if out is None else os.fspath(out)
+        self._engine = _rheodisk.Engine(json.dumps(self.config), state_json, self.out)
         self.progress = progress
 
     def relax(self) -> Optional[Dict[str, float]]:
@@ -387,7 +397,10 @@ class Simulation:
 
     def run(self, strain: Optional[float] = None, *, steps: Optional[int] = None,
             progress: Optional[bool] = None, on_samples=None) -> None:
-        """Shears by ``strain`` (rounded to whole steps) or ``steps`` steps.
+        """Shears by ``strain`` (rounded to whole steps) or ``steps`` steps;
+        with neither, runs the rest of the run file's schedule (its stages,
+        or ``run.strain``). A run without stages may go past ``run.strain``
+        (it is lengthened); one with stages ends with its last stage.
 
         The interpreter lock is released while the engine works. Ctrl-C
         raises ``KeyboardInterrupt`` after the current chunk of steps; the
@@ -396,9 +409,13 @@ class Simulation:
         ``on_samples(sim, rows)``, if given, is called after every chunk with
         the samples of that chunk (a DataFrame, or a dict of arrays without
         pandas): a Python observer that costs nothing per step."""
-        if (strain is None) == (steps is None):
-            raise ConfigError(f"strain = {strain!r}, steps = {steps!r}: give exactly one")
-        if steps is not None:
+        if strain is not None and steps is not None:
+            raise ConfigError(f"strain = {strain!r}, steps = {steps!r}: give one of them, or neither")
+        if strain is None and steps is None:
+            total = self._engine.total_steps() - self._engine.steps()
+            if total <= 0:
+                return
+        elif steps is not None:
             if int(steps) != steps or steps <= 0:
                 raise ConfigError(f"steps = {steps!r}: must be a whole number > 0")
             total = int(steps)
@@ -423,10 +440,22 @@ class Simulation:
         finally:
             bar.close()
 
+    def finish(self) -> Dict[str, Any]:
+        """The summary of the samples so far (steady-state means with block
+        errors over the window, as ``summary.json``); with ``out`` also
+        written there. Ask it at the end of the schedule for the summary
+        ``rheodisk run`` gives."""
+        return json.loads(self._engine.finish())
+
     @property
     def steps(self) -> int:
         """Steps done (FIRE not counted)."""
         return self._engine.steps()
+
+    @property
+    def total_steps(self) -> int:
+        """Steps of the run file's schedule (its stages, or ``run.strain``)."""
+        return self._engine.total_steps()
 
     @property
     def strain(self) -> float:

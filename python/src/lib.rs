@@ -14,8 +14,9 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rheodisk::config::steps_for;
-use rheodisk::observe::LedgerSample;
-use rheodisk::{Error, RunConfig, Sample, Simulation};
+use rheodisk::observe::{LedgerSample, WallSample};
+use rheodisk::run::Run;
+use rheodisk::{Error, RunConfig, Sample};
 use std::path::PathBuf;
 use std::sync::Mutex;
 
@@ -52,42 +53,38 @@ fn parse_config(config_json: &str) -> PyResult<RunConfig> {
     Ok(config)
 }
 
-/// What the engine holds once built.
-struct Built {
-    sim: Simulation,
-    samples: Vec<Sample>,
-}
-
-/// A simulation of one run file, built on first use.
+/// A simulation of one run file, built on first use: the library's
+/// [`Run`] of it (stages, start file, outputs), in memory or in a folder.
 #[pyclass(module = "rheodisk._rheodisk")]
 struct Engine {
     config: RunConfig,
     state: Option<serde_json::Value>,
-    built: Mutex<Option<Built>>,
+    out: Option<PathBuf>,
+    built: Mutex<Option<Run>>,
 }
 
 impl Engine {
     fn with_built<T>(
         &self,
         py: Python<'_>,
-        f: impl FnOnce(&mut Built) -> PyResult<T> + Send,
+        f: impl FnOnce(&mut Run) -> PyResult<T> + Send,
     ) -> PyResult<T>
     where
         T: Send,
     {
-        let config = &self.config;
-        let state = &self.state;
+        let (config, state, out) = (&self.config, &self.state, self.out.as_deref());
         let built = &self.built;
         py.detach(|| {
             let mut guard = built.lock().map_err(|_| {
                 RunError::new_err("the simulation was poisoned by an earlier panic")
             })?;
             if guard.is_none() {
-                let sim = config.simulation(state.clone()).map_err(py_err)?;
-                *guard = Some(Built {
-                    sim,
-                    samples: Vec::new(),
-                });
+                let run = match state {
+                    Some(s) => Run::continuing(config, out, s.clone()),
+                    None => Run::start(config, out),
+                }
+                .map_err(py_err)?;
+                *guard = Some(run);
             }
             f(guard.as_mut().expect("built above"))
         })
@@ -113,20 +110,27 @@ fn pairs<'py>(py: Python<'py>, v: Vec<f64>) -> Bound<'py, PyArray2<f64>> {
 #[pymethods]
 impl Engine {
     /// A simulation of `config_json` (a run file as JSON), from a fresh
-    /// packing or, with `state_json`, from a saved state (a run folder's
-    /// checkpoint state or `Engine.state_json()`), which it continues
-    /// exactly.
+    /// packing or what its `start` names or, with `state_json`, from a saved
+    /// state (a run folder's checkpoint state or `Engine.state_json()`),
+    /// which it continues exactly. With `out`, it writes the run folder
+    /// `rheodisk run` writes there.
     #[new]
-    #[pyo3(signature = (config_json, state_json = None))]
-    fn new(config_json: &str, state_json: Option<&str>) -> PyResult<Self> {
+    #[pyo3(signature = (config_json, state_json = None, out = None))]
+    fn new(config_json: &str, state_json: Option<&str>, out: Option<PathBuf>) -> PyResult<Self> {
         let config = parse_config(config_json)?;
         let state = state_json
             .map(serde_json::from_str)
             .transpose()
             .map_err(|e| ConfigError::new_err(format!("state: {e}")))?;
+        if state.is_some() && config.start.is_some() {
+            return Err(ConfigError::new_err(
+                "start: a run starts from `start` or from `state`, not both",
+            ));
+        }
         Ok(Engine {
             config,
             state,
+            out,
             built: Mutex::new(None),
         })
     }
@@ -134,21 +138,47 @@ impl Engine {
     /// Builds the packing (relaxed by FIRE if the run file says so);
     /// returns FIRE's steps and final max force, or `None` without FIRE.
     fn build(&self, py: Python<'_>) -> PyResult<Option<(u64, f64)>> {
-        self.with_built(py, |b| {
-            Ok(b.sim.relaxation().map(|r| (r.steps, r.max_force)))
+        self.with_built(py, |r| {
+            Ok(r.simulation()
+                .relaxation()
+                .map(|r| (r.steps, r.max_force)))
         })
     }
 
-    /// Advances `steps` steps with the interpreter lock released, recording
-    /// a sample at every sampling step; returns the samples recorded.
+    /// Advances `steps` steps with the interpreter lock released, stage by
+    /// stage, with the run's outputs; returns the samples recorded. A run
+    /// without stages is lengthened as it goes (`run.strain`); one with
+    /// stages ends with its last stage.
     fn advance(&self, py: Python<'_>, steps: u64) -> PyResult<usize> {
-        self.with_built(py, |b| {
-            let before = b.samples.len();
-            let samples = &mut b.samples;
-            b.sim
-                .advance(steps, &mut |s| samples.push(Sample::from_snapshot(s)))
+        self.with_built(py, |r| {
+            let before = r.samples().len();
+            let target = r.steps() + steps;
+            if target > r.total_steps() {
+                if !r.config().stages.is_empty() {
+                    return Err(ConfigError::new_err(format!(
+                        "stages: the protocol ends at step {} (this simulation is at step {}): {steps} more steps run past its last stage",
+                        r.total_steps(),
+                        r.steps()
+                    )));
+                }
+                // One sample past the target: the run's length is whole samples.
+                let c = r.config();
+                let step_strain = c.shear_rate * c.integrator.dt;
+                let strain = (target + c.steps_per_sample()) as f64 * step_strain;
+                r.extend(strain).map_err(py_err)?;
+            }
+            r.advance(steps, &mut |_| {}, &mut || false)
                 .map_err(py_err)?;
-            Ok(b.samples.len() - before)
+            Ok(r.samples().len() - before)
+        })
+    }
+
+    /// The summary of the samples so far, as JSON (with an output folder
+    /// also written to `summary.json`).
+    fn finish(&self, py: Python<'_>) -> PyResult<String> {
+        self.with_built(py, |r| {
+            let outcome = r.finish().map_err(py_err)?;
+            Ok(serde_json::to_string(&outcome.summary).expect("a summary serialises"))
         })
     }
 
@@ -173,12 +203,17 @@ impl Engine {
 
     /// Steps done.
     fn steps(&self, py: Python<'_>) -> PyResult<u64> {
-        self.with_built(py, |b| Ok(b.sim.dynamics().steps()))
+        self.with_built(py, |r| Ok(r.steps()))
+    }
+
+    /// Steps of the run's schedule (its stages, or `run.strain`).
+    fn total_steps(&self, py: Python<'_>) -> PyResult<u64> {
+        self.with_built(py, |r| Ok(r.total_steps()))
     }
 
     /// The box strain.
     fn strain(&self, py: Python<'_>) -> PyResult<f64> {
-        self.with_built(py, |b| Ok(b.sim.dynamics().strain()))
+        self.with_built(py, |r| Ok(r.simulation().dynamics().strain()))
     }
 
     /// Kinetic and configurational temperature of the current state,
@@ -186,7 +221,7 @@ impl Engine {
     fn temperatures(&self, py: Python<'_>) -> PyResult<(f64, f64)> {
         self.with_built(py, |b| {
             let t = b
-                .sim
+                .simulation()
                 .dynamics()
                 .snapshot()
                 .pairs
@@ -198,32 +233,41 @@ impl Engine {
 
     /// The time series as `rheodisk run` writes it (`timeseries.csv`).
     fn timeseries_csv(&self, py: Python<'_>) -> PyResult<String> {
-        let ledger = self.config.run.energy_ledger;
-        self.with_built(py, |b| {
-            Ok(rheodisk::run::timeseries_csv_with(
-                &b.samples,
-                false,
-                ledger,
-                &[],
-            ))
-        })
+        self.with_built(py, |r| Ok(r.timeseries_csv().to_owned()))
     }
 
     /// The time series as columns: `(name, array)` in the order of
-    /// `timeseries.csv` (with `run.energy_ledger`, the ledger's columns
-    /// last).
+    /// `timeseries.csv` (between walls the walls' columns, with
+    /// `run.energy_ledger` the ledger's, with stages the stage of each
+    /// sample).
     fn columns<'py>(&self, py: Python<'py>) -> PyResult<Vec<(String, Bound<'py, PyArray1<f64>>)>> {
         let ledger = self.config.run.energy_ledger;
+        let walls = matches!(self.config.boundary, rheodisk::config::BoundarySpec::Walls { .. });
+        let staged = !self.config.stages.is_empty();
         let mut names: Vec<&str> = Sample::COLUMNS.to_vec();
+        if walls {
+            names.extend(WallSample::COLUMNS);
+        }
         if ledger {
             names.extend(LedgerSample::COLUMNS);
         }
-        let cols: Vec<Vec<f64>> = self.with_built(py, |b| {
-            let mut cols = vec![Vec::with_capacity(b.samples.len()); names.len()];
-            for s in &b.samples {
-                let extra = s.ledger.values();
-                let extra = if ledger { &extra[..] } else { &[] };
-                let values = s.values().into_iter().chain(extra.iter().copied());
+        if staged {
+            names.push("stage");
+        }
+        let cols: Vec<Vec<f64>> = self.with_built(py, |r| {
+            let samples = r.samples();
+            let mut cols = vec![Vec::with_capacity(samples.len()); names.len()];
+            for (k, s) in samples.iter().enumerate() {
+                let mut values: Vec<f64> = s.values().to_vec();
+                if walls {
+                    values.extend(s.walls.values());
+                }
+                if ledger {
+                    values.extend(s.ledger.values());
+                }
+                if staged {
+                    values.push(f64::from(r.sample_stages()[k]));
+                }
                 for (c, v) in cols.iter_mut().zip(values) {
                     c.push(v);
                 }
@@ -252,7 +296,7 @@ impl Engine {
             [f64; 3],
         );
         let (pos, vel, lab, force, diameter, mass, bx): Flat = self.with_built(py, |b| {
-            let snap = b.sim.dynamics().snapshot();
+            let snap = b.simulation().dynamics().snapshot();
             let p = snap.particles;
             let order = by_id(&p.id);
             let n = order.len();
@@ -300,7 +344,7 @@ impl Engine {
     /// Positions (N, 2) in the box, in the disks' initial order; a copy.
     fn positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let flat = self.with_built(py, |b| {
-            let p = b.sim.dynamics().particles();
+            let p = b.simulation().dynamics().particles();
             let mut flat = vec![0.0; 2 * p.pos.len()];
             for (r, &k) in p.pos.iter().zip(&p.id) {
                 let k = 2 * k as usize;
@@ -315,7 +359,7 @@ impl Engine {
     /// The state a checkpoint holds, as JSON text: `Engine(config, state)`
     /// continues it bit for bit.
     fn state_json(&self, py: Python<'_>) -> PyResult<String> {
-        self.with_built(py, |b| Ok(b.sim.dynamics().state_json().to_string()))
+        self.with_built(py, |b| Ok(b.simulation().dynamics().state_json().to_string()))
     }
 
     /// The run file as JSON text.
