@@ -9,7 +9,7 @@ use rheodisk_integrate::fire;
 use rheodisk_integrate::{
     FullRangeDamping, MOBILE, NoDamping, OverlapDamping, Particles, TOP_WALL,
 };
-use rheodisk_potential::{HarmonicAttractive, Hertzian, PairPotential, PotentialSpec};
+use rheodisk_potential::{PairPotential, WithKernel};
 
 impl RunConfig {
     /// Validates the configuration and builds its simulation, from a fresh
@@ -17,12 +17,14 @@ impl RunConfig {
     /// so) or from a serialised state.
     pub fn simulation(&self, state: Option<serde_json::Value>) -> Result<Simulation, Error> {
         self.validate()?;
-        match self.potential {
-            PotentialSpec::HarmonicAttractive { u, eps } => {
-                self.with_box(HarmonicAttractive::with_eps(u, eps)?, state)
+        struct Assemble<'a>(&'a RunConfig, Option<serde_json::Value>);
+        impl WithKernel for Assemble<'_> {
+            type Output = Result<Simulation, Error>;
+            fn with<P: PairPotential + 'static>(self, kernel: P) -> Self::Output {
+                self.0.with_box(kernel, self.1)
             }
-            PotentialSpec::Hertzian { eps } => self.with_box(Hertzian::new(eps)?, state),
         }
+        self.potential.dispatch(Assemble(self, state))?
     }
 
     fn with_box<P: PairPotential + 'static>(

@@ -226,6 +226,16 @@ impl Default for DampingSpec {
     }
 }
 
+impl DampingSpec {
+    /// The damping coefficient `b` of a pair in contact (0 without damping).
+    pub fn coefficient(&self) -> f64 {
+        match *self {
+            DampingSpec::Overlap { b } | DampingSpec::FullRange { b } => b,
+            DampingSpec::None => 0.0,
+        }
+    }
+}
+
 /// Time stepping.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -375,10 +385,7 @@ impl RunConfig {
     /// Neighbour range of the coordination number as a multiple of `d_ij`:
     /// the potential's range (`1 + 2u` for Eq. 1).
     pub fn range_factor(&self) -> f64 {
-        match self.potential {
-            PotentialSpec::HarmonicAttractive { u, .. } => 1.0 + 2.0 * u,
-            PotentialSpec::Hertzian { .. } => 1.0,
-        }
+        self.potential.range_factor().unwrap_or(f64::NAN)
     }
 
     /// Steps between samples: `sample_every / (gammadot dt)`, at least 1.
@@ -428,10 +435,7 @@ impl RunConfig {
     /// stiffest pair and 12 a bound on the effective stiffness of a disk
     /// with six contacts acting together (`2 k` each, reduced mass).
     pub fn dt_limit(&self) -> f64 {
-        let stiffness = match self.potential {
-            PotentialSpec::HarmonicAttractive { eps, .. } => 2.0 * eps,
-            PotentialSpec::Hertzian { eps } => 1.5 * eps * 0.1_f64.sqrt(),
-        };
+        let stiffness = self.potential.contact_stiffness().unwrap_or(f64::NAN);
         contact_dt_limit(stiffness, self.system.mass)
     }
 
@@ -449,10 +453,7 @@ impl RunConfig {
     /// 0.32, i.e. `beta` up to 6.7 `b / m`; the bound `beta <= 8 b / m`
     /// keeps a 20 % margin at phi = 1.2.
     pub fn dt_limit_damping(&self) -> Option<f64> {
-        let b = match self.damping {
-            DampingSpec::Overlap { b } | DampingSpec::FullRange { b } => b,
-            DampingSpec::None => 0.0,
-        };
+        let b = self.damping.coefficient();
         (self.integrator.scheme == Scheme::VelocityVerlet)
             .then(|| damping_dt_limit(b, self.system.mass))
             .flatten()
@@ -834,15 +835,9 @@ impl RunConfig {
         let (lx, ly) = self.packing().box_lengths();
         let rho = self.system.n as f64 / (lx * ly);
         let z = CONTROL_MAX_CONTACTS;
-        let b = match self.damping {
-            DampingSpec::Overlap { b } | DampingSpec::FullRange { b } => b,
-            DampingSpec::None => 0.0,
-        };
+        let b = self.damping.coefficient();
         let d = self.system.size_ratio.max(1.0) * self.range_factor();
-        let stiffness = match self.potential {
-            PotentialSpec::HarmonicAttractive { eps, .. } => 2.0 * eps,
-            PotentialSpec::Hertzian { eps } => 1.5 * eps * 0.1_f64.sqrt(),
-        };
+        let stiffness = self.potential.contact_stiffness().unwrap_or(f64::NAN);
         let dt = self.integrator.dt;
         let eta = b * z * rho * d * d / 8.0;
         let g = stiffness * z * rho / 8.0;

@@ -5,7 +5,6 @@ use crate::config::{Drive, RunConfig};
 use rheodisk_boundary::Walls;
 use rheodisk_integrate::StepInfo;
 use rheodisk_observe::{Band, ClosedBalance, Estimate, Sample, WallSample, block_average};
-use rheodisk_potential::PotentialSpec;
 use serde::{Deserialize, Serialize};
 
 /// Between rough walls: the walls' means over the window.
@@ -283,10 +282,7 @@ impl Summary {
         };
         let power_in = est(|s| s.power_in)?;
         let dissipation = est(|s| s.dissipation)?;
-        let u = match config.potential {
-            PotentialSpec::HarmonicAttractive { u, .. } => u,
-            PotentialSpec::Hertzian { .. } => 0.0,
-        };
+        let u = config.potential.attraction();
         let walls = match walls {
             None => None,
             Some(w) => Some(WallSummary {

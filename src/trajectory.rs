@@ -83,10 +83,7 @@ impl TrajectorySpec {
 /// `d_ij` (`2u` for the harmonic-attractive potential, 0 for repulsion
 /// only): what pictures use to tell attractive contacts.
 pub fn attraction_range(potential: &PotentialSpec) -> f64 {
-    match *potential {
-        PotentialSpec::HarmonicAttractive { u, .. } => 2.0 * u,
-        PotentialSpec::Hertzian { .. } => 0.0,
-    }
+    2.0 * potential.attraction()
 }
 
 /// A frame of the observed step `s`: the configuration

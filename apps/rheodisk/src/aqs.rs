@@ -175,10 +175,7 @@ fn to_ron(f: &QuasistaticFile) -> String {
 }
 
 fn u_of(spec: PotentialSpec) -> f64 {
-    match spec {
-        PotentialSpec::HarmonicAttractive { u, .. } => u,
-        PotentialSpec::Hertzian { .. } => 0.0,
-    }
+    spec.attraction()
 }
 
 #[derive(Serialize)]

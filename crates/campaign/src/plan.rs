@@ -168,10 +168,7 @@ impl Plan {
         let base = &campaign.base;
         let mut points = Vec::new();
         for grid in &campaign.grids {
-            let base_u = match base.potential {
-                PotentialSpec::HarmonicAttractive { u, .. } => u,
-                PotentialSpec::Hertzian { .. } => 0.0,
-            };
+            let base_u = base.potential.attraction();
             let phis = grid.phi.clone().unwrap_or(vec![base.system.phi]);
             let us = grid.u.clone().unwrap_or(vec![base_u]);
             let ns = grid.n.clone().unwrap_or(vec![base.system.n]);
@@ -279,10 +276,7 @@ pub(crate) fn longest_first(chains: &mut [&Chain]) {
 /// grids runs once.
 fn protocol_chains(campaign: &Campaign) -> Result<Vec<Chain>, CampaignError> {
     let base = &campaign.base;
-    let base_u = match base.potential {
-        PotentialSpec::HarmonicAttractive { u, .. } => u,
-        PotentialSpec::Hertzian { .. } => 0.0,
-    };
+    let base_u = base.potential.attraction();
     let mut points: Vec<(StatePoint, ProtocolPoint, usize)> = Vec::new();
     for (k, grid) in campaign.protocols.iter().enumerate() {
         let phis = grid.phi.clone().unwrap_or(vec![base.system.phi]);

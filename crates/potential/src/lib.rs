@@ -112,6 +112,66 @@ fn one() -> f64 {
     1.0
 }
 
+/// Something done with a potential's kernel, whichever potential a
+/// [`PotentialSpec`] names: [`PotentialSpec::dispatch`] builds the kernel
+/// (the one place a spec becomes its kernel) and hands it over, so the code
+/// that runs with it is monomorphised for each potential.
+pub trait WithKernel {
+    /// What the work gives.
+    type Output;
+    /// The work, with the kernel.
+    fn with<P: PairPotential + 'static>(self, kernel: P) -> Self::Output;
+}
+
+impl PotentialSpec {
+    /// Builds the kernel this spec names, with its parameters checked, and
+    /// hands it to `work`.
+    pub fn dispatch<W: WithKernel>(&self, work: W) -> Result<W::Output, PotentialError> {
+        Ok(match *self {
+            PotentialSpec::HarmonicAttractive { u, eps } => {
+                work.with(HarmonicAttractive::with_eps(u, eps)?)
+            }
+            PotentialSpec::Hertzian { eps } => work.with(Hertzian::new(eps)?),
+        })
+    }
+
+    /// The kernel's range for a pair of unit contact distance (the small
+    /// disks' `d_s`), in units of `d_ij`: `1 + 2u` for Eq. 1, 1 for
+    /// repulsion only.
+    pub fn range_factor(&self) -> Result<f64, PotentialError> {
+        struct Range;
+        impl WithKernel for Range {
+            type Output = f64;
+            fn with<P: PairPotential + 'static>(self, kernel: P) -> f64 {
+                kernel.range(1.0)
+            }
+        }
+        self.dispatch(Range)
+    }
+
+    /// The kernel's stiffness ([`PairPotential::stiffness`]) for a pair of
+    /// unit contact distance: what the timestep is checked against.
+    pub fn contact_stiffness(&self) -> Result<f64, PotentialError> {
+        struct Stiffness;
+        impl WithKernel for Stiffness {
+            type Output = f64;
+            fn with<P: PairPotential + 'static>(self, kernel: P) -> f64 {
+                kernel.stiffness(1.0)
+            }
+        }
+        self.dispatch(Stiffness)
+    }
+
+    /// The attraction parameter `u` of Eq. 1 (0 for a purely repulsive
+    /// potential).
+    pub fn attraction(&self) -> f64 {
+        match *self {
+            PotentialSpec::HarmonicAttractive { u, .. } => u,
+            PotentialSpec::Hertzian { .. } => 0.0,
+        }
+    }
+}
+
 impl Default for PotentialSpec {
     fn default() -> Self {
         PotentialSpec::HarmonicAttractive { u: 2e-4, eps: 1.0 }
