@@ -47,6 +47,10 @@ pub struct Checkpoint {
     /// each sample (empty without one).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub temperatures: Vec<[f64; 2]>,
+    /// The parts of the attached observers ([`rheodisk_observe::Observer::save`]),
+    /// by the names they were attached with.
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub observers: std::collections::BTreeMap<String, String>,
 }
 
 /// FNV-1a (64 bit) of the state's JSON text, as hex: tells a checkpoint

@@ -50,7 +50,9 @@ pub use rheodisk_integrate::{
     Particles, Scheme, State, StepInfo, fire::FireParams,
 };
 pub use rheodisk_neighbour::{self as neighbour, NeighbourList};
-pub use rheodisk_observe::{self as observe, Estimate, Observer, Sample, Snapshot, Thermo};
+pub use rheodisk_observe::{
+    self as observe, Estimate, Observer, ObserverError, Sample, Snapshot, Thermo, Trigger,
+};
 pub use rheodisk_potential::{self as potential, HarmonicAttractive, Hertzian, PairPotential};
 pub use rheodisk_traj as traj;
 

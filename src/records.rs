@@ -283,6 +283,7 @@ mod tests {
             counters_before: Default::default(),
             trajectory_frames: 3,
             temperatures,
+            observers: [("user".to_owned(), "{\"seen\":[1,2]}".to_owned())].into(),
         }
     }
 

@@ -206,3 +206,23 @@ fn the_builder_refuses_an_unstable_dt_with_the_run_files_message() {
         .build()
         .unwrap();
 }
+
+#[path = "../examples/user_observer.rs"]
+mod user_observer;
+
+#[test]
+fn a_user_observer_writes_its_file_and_resumes_with_the_run() {
+    let whole = TempDir::new("pipeline", "observer-whole");
+    let stopped = TempDir::new("pipeline", "observer-stopped");
+    let a = user_observer::observed_run(&whole.0, None).unwrap();
+    let b = user_observer::observed_run(&stopped.0, Some(1)).unwrap();
+    // A row every 0.05 of strain over 1.0: 20 rows under the header.
+    assert_eq!(a.lines().count(), 21, "{a}");
+    assert_eq!(a, b, "the stopped and resumed run's observer saw the same");
+    let speeds: Vec<f64> = a
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
+        .collect();
+    assert!(speeds.iter().all(|&v| v > 0.0 && v < 1.0), "{speeds:?}");
+}

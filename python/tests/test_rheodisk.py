@@ -392,3 +392,78 @@ def test_the_energy_ledger_gives_columns_that_close_the_balance():
     plain = rheodisk.Simulation(n=300, shear_rate=1e-2, progress=False)
     plain.run(steps=10)
     assert "work_in" not in plain.timeseries()
+
+
+def staged_config(**keywords):
+    """200 disks: steady shear, then one cycle of oscillatory shear; local
+    profiles and a trajectory."""
+    return rheodisk.make_config(
+        {
+            "system": {"n": 200},
+            "shear_rate": 1e-2,
+            "stages": [
+                {"drive": {"Rate": 1e-2}, "strain": 0.4},
+                {"drive": {"Oscillatory": {"amplitude": 0.02, "omega": 2 * np.pi / 100}}, "time": 100.0},
+            ],
+            "run": {
+                "sample_every": 0.01,
+                "blocks": 4,
+                "checkpoint_every": 0.2,
+                "profile_slabs": 5,
+                "trajectory": {"every": 0.1, "format": "Gsd", "contacts": False},
+            },
+        },
+        **keywords,
+    )
+
+
+def test_a_simulation_with_stages_and_a_trajectory_writes_the_files_of_run_file(tmp_path):
+    cfg = staged_config()
+    sim = rheodisk.Simulation(cfg, out=tmp_path / "sim", progress=False)
+    sim.run(steps=123)
+    sim.run()  # the rest of the schedule
+    assert sim.steps == sim.total_steps == 200 + 500
+    ours = sim.finish()
+    theirs = rheodisk.run_file(cfg, tmp_path / "file")
+    for name in ["timeseries.csv", "profiles.csv", "profile.csv", "trajectory.gsd", "oscillation.csv"]:
+        a = (tmp_path / "sim" / name).read_bytes()
+        b = (tmp_path / "file" / name).read_bytes()
+        assert a == b, name
+    assert ours["sigma"] == theirs["sigma"]
+    assert [s["drive"] for s in ours["stages"]] == [s["drive"] for s in theirs["stages"]]
+    df = sim.timeseries()
+    assert list(np.unique(np.asarray(df["stage"]))) == [0, 1]
+    with pytest.raises(rheodisk.ConfigError, match="stages"):
+        sim.run(steps=10)
+
+
+def test_a_trajectory_without_a_folder_is_refused_naming_the_field():
+    sim = rheodisk.Simulation(staged_config(), progress=False)
+    with pytest.raises(rheodisk.ConfigError, match="run.trajectory"):
+        sim.run(steps=10)
+
+
+def test_a_simulation_starts_from_a_trajectory_frame_as_rheodisk_run_does(tmp_path):
+    prep = short_config(n=120, run={"strain": 0.3, "trajectory": {"every": 0.1, "format": "Gsd", "contacts": False}})
+    rheodisk.run_file(prep, tmp_path / "prep")
+    start = {"start": str(tmp_path / "prep" / "trajectory.gsd"), "start_frame": 1}
+    cfg = short_config(**start)
+    sim = rheodisk.Simulation(cfg, out=tmp_path / "sim", progress=False)
+    sim.run()
+    assert len(sim.positions) == 120, "the disks of the file, not a fresh packing of the run file's n"
+    sim.finish()
+    rheodisk.run_file(cfg, tmp_path / "file")
+    for name in ["timeseries.csv", "summary.json"]:
+        a = (tmp_path / "sim" / name).read_text()
+        b = (tmp_path / "file" / name).read_text()
+        if name == "summary.json":
+            a, b = json_without_times(a), json_without_times(b)
+        assert a == b, name
+
+
+def json_without_times(text):
+    import json
+
+    d = json.loads(text)
+    d.pop("wall_seconds", None)
+    return d

@@ -22,8 +22,8 @@ use rheodisk_observe::Sample;
 use std::path::{Path, PathBuf};
 
 mod runner;
-pub use runner::{BATCH_ATOM_STEPS, Run};
 use runner::Resumed;
+pub use runner::{BATCH_ATOM_STEPS, Run};
 
 /// File names inside a run folder.
 pub const CONFIG_FILE: &str = "config.ron";
@@ -178,32 +178,43 @@ pub fn resume_until(
     progress: &mut dyn FnMut(Progress),
     stop: &mut dyn FnMut() -> bool,
 ) -> Result<RunOutcome, Error> {
-    let path = dir.join(CHECKPOINT_FILE);
-    let mut cp: Checkpoint = serde_json::from_str(&read(&path)?).map_err(|e| Error::Format {
-        path: path.clone(),
-        message: e.to_string(),
-    })?;
-    verify_checkpoint(dir, &cp)?;
-    // The performance fields of config.ron take effect.
-    if let Ok(written) =
-        read(&dir.join(CONFIG_FILE)).and_then(|t| RunConfig::from_ron(&t).map_err(Error::Config))
-    {
-        cp.config.integrator.threads = written.integrator.threads;
-        cp.config.integrator.skin = written.integrator.skin;
-        cp.config.integrator.active_skin = written.integrator.active_skin;
+    Run::resume(dir)?.run_to_end(progress, stop)
+}
+
+impl Run {
+    /// The run in the folder `dir`, continued from its checkpoint (verified
+    /// against the folder first): attach its observers again
+    /// ([`Run::attach`]), then advance it; it goes on bit for bit.
+    pub fn resume(dir: &Path) -> Result<Run, Error> {
+        let path = dir.join(CHECKPOINT_FILE);
+        let mut cp: Checkpoint =
+            serde_json::from_str(&read(&path)?).map_err(|e| Error::Format {
+                path: path.clone(),
+                message: e.to_string(),
+            })?;
+        verify_checkpoint(dir, &cp)?;
+        // The performance fields of config.ron take effect.
+        if let Ok(written) = read(&dir.join(CONFIG_FILE))
+            .and_then(|t| RunConfig::from_ron(&t).map_err(Error::Config))
+        {
+            cp.config.integrator.threads = written.integrator.threads;
+            cp.config.integrator.skin = written.integrator.skin;
+            cp.config.integrator.active_skin = written.integrator.active_skin;
+        }
+        let resumed = Resumed {
+            samples: cp.samples,
+            sample_stages: cp.sample_stages,
+            strain_origin: cp.strain_origin,
+            profiles_bytes: Some(cp.profiles_bytes),
+            counters_before: cp.counters_before,
+            trajectory_frames: Some(cp.trajectory_frames),
+            wall_seconds: cp.wall_seconds,
+            temperatures: cp.temperatures,
+            profile: cp.profile,
+            observers: cp.observers,
+        };
+        Run::continued(cp.config, cp.state, dir, resumed)
     }
-    let resumed = Resumed {
-        samples: cp.samples,
-        sample_stages: cp.sample_stages,
-        strain_origin: cp.strain_origin,
-        profiles_bytes: Some(cp.profiles_bytes),
-        counters_before: cp.counters_before,
-        trajectory_frames: Some(cp.trajectory_frames),
-        wall_seconds: cp.wall_seconds,
-        temperatures: cp.temperatures,
-        profile: cp.profile,
-    };
-    Run::continued(cp.config, cp.state, dir, resumed)?.run_to_end(progress, stop)
 }
 
 /// Extends the run in `dir` (finished or not) to the total strain

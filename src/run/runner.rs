@@ -23,7 +23,8 @@ use crate::trajectory::{StartFrom, TrajectoryFile};
 use crate::{Error, Simulation};
 use rheodisk_boundary::{Boundary, LeesEdwards, ShearDrive, Walls};
 use rheodisk_integrate::{Particles, StepInfo};
-use rheodisk_observe::{Observer, Profile, ProfileFrame, Sample, Snapshot};
+use rheodisk_observe::{Observer, Profile, ProfileFrame, Sample, Snapshot, Trigger};
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -50,6 +51,8 @@ pub(super) struct Resumed {
     pub(super) temperatures: Vec<[f64; 2]>,
     /// Local profiles accumulated so far (with `run.profile_slabs`).
     pub(super) profile: Option<Profile>,
+    /// The attached observers' parts of the checkpoint, by name.
+    pub(super) observers: BTreeMap<String, String>,
 }
 
 impl Resumed {
@@ -61,6 +64,14 @@ impl Resumed {
             ..Resumed::default()
         }
     }
+}
+
+/// An observer attached to a run ([`Run::attach`]).
+struct Attached {
+    name: String,
+    /// Steps between firings.
+    every: u64,
+    observer: Box<dyn Observer>,
 }
 
 /// The trajectory output: its file, the steps between frames and whether
@@ -155,6 +166,9 @@ pub struct Run {
     wall_before: f64,
     started: Instant,
     since_save: u64,
+    attached: Vec<Attached>,
+    /// Parts of observers the checkpoint holds that are not attached (yet).
+    saved_observers: BTreeMap<String, String>,
 }
 
 impl std::fmt::Debug for Run {
@@ -272,6 +286,7 @@ impl Run {
             wall_seconds,
             temperatures,
             profile,
+            observers,
         } = resumed;
         let profiles_len = match (&profile, dir) {
             (Some(_), Some(dir)) => open_profiles(&dir.join(PROFILES_FILE), profiles_bytes)?,
@@ -326,6 +341,8 @@ impl Run {
             wall_before: wall_seconds,
             started: Instant::now(),
             since_save: 0,
+            attached: Vec::new(),
+            saved_observers: observers,
         })
     }
 
@@ -395,6 +412,61 @@ impl Run {
             refreshes: before.refreshes + now.refreshes,
             serial_refreshes: before.serial_refreshes + now.serial_refreshes,
         }
+    }
+
+    /// Attaches `observer` under `name`: it sees the observed steps that
+    /// `trigger` picks from now on (the trigger's interval rounded to whole
+    /// samples of `run.sample_every`), its [`Observer::save`] goes into every
+    /// checkpoint, and [`Run::finish`] calls its [`Observer::finish`]. A run
+    /// resumed from a checkpoint that holds a part saved under `name` hands
+    /// it to [`Observer::restore`] first, so that the observer goes on as if
+    /// the run had never stopped: attach the same observers, under the same
+    /// names, before advancing a resumed run.
+    pub fn attach(
+        &mut self,
+        name: &str,
+        trigger: Trigger,
+        mut observer: Box<dyn Observer>,
+    ) -> Result<(), Error> {
+        let c = &self.config;
+        let every = trigger
+            .steps(self.clock.per_sample, c.shear_rate, c.integrator.dt)
+            .ok_or_else(|| {
+                let (value, allowed) = match trigger {
+                    Trigger::Steps(k) => (
+                        k as f64,
+                        format!(
+                            "a multiple of the steps between samples, {}",
+                            self.clock.per_sample
+                        ),
+                    ),
+                    Trigger::Strain(v) | Trigger::Time(v) => (v, "finite and > 0".to_owned()),
+                };
+                ConfigError::out_of_range(&format!("observer `{name}`: trigger"), value, allowed)
+            })?;
+        if self.attached.iter().any(|a| a.name == name) {
+            return Err(ConfigError::out_of_range(
+                &format!("observer `{name}`"),
+                self.attached.len() as f64,
+                "a name no other observer of the run has",
+            )
+            .into());
+        }
+        if let Some(saved) = self.saved_observers.remove(name) {
+            observer.restore(&saved).map_err(|e| Error::Format {
+                path: self
+                    .dir
+                    .as_ref()
+                    .map_or_else(|| CHECKPOINT_FILE.into(), |d| d.join(CHECKPOINT_FILE)),
+                message: format!("observer `{name}` could not take back its part: {e}"),
+            })?;
+        }
+        self.attached.push(Attached {
+            name: name.to_owned(),
+            every,
+            observer,
+        });
+        Ok(())
     }
 
     /// Lengthens a run without stages to the total strain `strain` (at
@@ -512,9 +584,15 @@ impl Run {
             profile,
             trajectory,
             records,
+            attached,
             ..
         } = self;
         let mut on_sample = |s: &Snapshot<'_>| {
+            for a in attached.iter_mut() {
+                if s.step.is_multiple_of(a.every) {
+                    a.observer.observe(s);
+                }
+            }
             if let Some(t) = trajectory.as_mut()
                 && s.step.is_multiple_of(t.every)
                 && written.is_ok()
@@ -624,6 +702,7 @@ impl Run {
             profiles_bytes: self.profiles_len,
             trajectory_frames: self.trajectory.as_ref().map_or(0, |t| t.file.frames()),
             temperatures: self.temperatures.clone(),
+            observers: self.observer_parts(),
         };
         if !self.config.thermostat.is_none() {
             write_atomic(
@@ -639,6 +718,18 @@ impl Run {
             &dir.join(TIMESERIES_FILE),
             self.records.timeseries().as_bytes(),
         )
+    }
+
+    /// The attached observers' parts of a checkpoint, with the parts of
+    /// any not attached again since the run resumed (kept, not lost).
+    fn observer_parts(&self) -> BTreeMap<String, String> {
+        let mut parts = self.saved_observers.clone();
+        for a in &self.attached {
+            if let Some(part) = a.observer.save() {
+                parts.insert(a.name.clone(), part);
+            }
+        }
+        parts
     }
 
     /// Wall seconds of the run so far, earlier segments included.
@@ -703,6 +794,12 @@ impl Run {
                 &self.temperatures,
                 clock.window_start,
             );
+        }
+        for a in &mut self.attached {
+            a.observer.finish().map_err(|e| Error::Format {
+                path: self.dir.clone().unwrap_or_default(),
+                message: format!("observer `{}` could not finish: {e}", a.name),
+            })?;
         }
         if let Some(dir) = &self.dir {
             write_atomic(

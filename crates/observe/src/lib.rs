@@ -83,13 +83,75 @@ impl Snapshot<'_> {
     }
 }
 
+/// What an observer's [`Observer::restore`] or [`Observer::finish`] could
+/// not do, in its own words.
+pub type ObserverError = Box<dyn std::error::Error + Send + Sync>;
+
 /// Something that records observations of a run.
+///
+/// Attached to a run with a [`Trigger`] (`rheodisk::run::Run::attach`), it
+/// sees the observed steps the trigger picks, keeps its part of the run's
+/// checkpoints ([`Observer::save`], [`Observer::restore`]) so that a resumed
+/// run gives it what it would have seen without the stop, and is told when
+/// the run ends ([`Observer::finish`]) to write or report what it made.
 pub trait Observer: Send {
     /// Called at each observed step.
     fn observe(&mut self, snapshot: &Snapshot<'_>);
+
+    /// Its part of a checkpoint: what it needs to go on exactly after a
+    /// resume, as text [`Observer::restore`] reads back (`None`, the
+    /// default: nothing to keep).
+    fn save(&self) -> Option<String> {
+        None
+    }
+
+    /// Takes back what [`Observer::save`] gave, when the run it is attached
+    /// to continues from a checkpoint.
+    fn restore(&mut self, saved: &str) -> Result<(), ObserverError> {
+        let _ = saved;
+        Ok(())
+    }
+
+    /// The run ended (or was summarised): write or report what was observed.
+    fn finish(&mut self) -> Result<(), ObserverError> {
+        Ok(())
+    }
 }
 
 /// The observer that records nothing.
 impl Observer for () {
     fn observe(&mut self, _snapshot: &Snapshot<'_>) {}
+}
+
+/// When an attached observer fires: every so many steps, or every interval
+/// of strain or time, each rounded to a whole number of the run's sampling
+/// intervals (observers see the observed steps, whose pair sums are
+/// gathered).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum Trigger {
+    /// Every `k` steps (a multiple of the steps between samples).
+    Steps(u64),
+    /// Every interval of strain at the run's rate.
+    Strain(f64),
+    /// Every interval of time.
+    Time(f64),
+}
+
+impl Trigger {
+    /// The steps between firings, for a run sampled every `per_sample`
+    /// steps of `dt` at the rate `shear_rate`: the trigger's interval
+    /// rounded to whole samples (at least one); `None` for an interval that
+    /// is not finite and positive or a step count that is not a multiple of
+    /// `per_sample`.
+    pub fn steps(self, per_sample: u64, shear_rate: f64, dt: f64) -> Option<u64> {
+        let whole = |steps: f64| {
+            (steps.is_finite() && steps > 0.0)
+                .then(|| per_sample * ((steps / per_sample as f64).round() as u64).max(1))
+        };
+        match self {
+            Trigger::Steps(k) => (k > 0 && k.is_multiple_of(per_sample)).then_some(k),
+            Trigger::Strain(g) => whole(g / (shear_rate * dt)),
+            Trigger::Time(t) => whole(t / dt),
+        }
+    }
 }
