@@ -51,18 +51,152 @@ pub struct Checkpoint {
     /// by the names they were attached with.
     #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
     pub observers: std::collections::BTreeMap<String, String>,
+    /// FNV-1a of the first `profiles_bytes` bytes of `profiles.csv`: a
+    /// resume refuses a file that is not the one this checkpoint continues.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub profiles_fnv: Option<String>,
+    /// FNV-1a of the trajectory's first `trajectory_frames` frames
+    /// ([`frame_hash`]): a resume refuses another run's trajectory.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub trajectory_fnv: Option<String>,
+    /// FNV-1a of the whole file with this field's value zeroed ([`seal`]),
+    /// verified on resume: an edited sample, count or field is refused. The
+    /// last field, so that it is the last `"checksum"` of the text.
+    #[serde(default)]
+    pub checksum: Option<String>,
+}
+
+/// FNV-1a, 64 bit: the checksum of checkpoints and of the files a resume
+/// continues, computed as they grow.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Fnv(pub u64);
+
+impl Default for Fnv {
+    fn default() -> Self {
+        Fnv(0xcbf2_9ce4_8422_2325)
+    }
+}
+
+impl Fnv {
+    /// Adds `bytes`.
+    pub fn update(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 ^= u64::from(b);
+            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+
+    /// The hash of `bytes` from the start.
+    pub fn of(bytes: &[u8]) -> Self {
+        let mut h = Fnv::default();
+        h.update(bytes);
+        h
+    }
+
+    /// As 16 hex digits.
+    pub fn hex(self) -> String {
+        format!("{:016x}", self.0)
+    }
+}
+
+/// Adds a trajectory frame's content (step, box, positions as the files
+/// keep them, in the cell, velocities, diameters, ids, contacts) to `h`:
+/// what a resume compares the kept frames of the file with.
+pub fn frame_hash(h: &mut Fnv, frame: &rheodisk_traj::Frame) {
+    h.update(&frame.step.to_le_bytes());
+    for v in [frame.box_lengths.0, frame.box_lengths.1, frame.tilt] {
+        h.update(&v.to_bits().to_le_bytes());
+    }
+    let cell: Vec<[f64; 2]> = frame.pos.iter().map(|&p| frame.wrap_into_cell(p)).collect();
+    let pairs = cell.iter().chain(frame.vel.iter().flatten());
+    for p in pairs {
+        h.update(&p[0].to_bits().to_le_bytes());
+        h.update(&p[1].to_bits().to_le_bytes());
+    }
+    for d in &frame.diameter {
+        h.update(&d.to_bits().to_le_bytes());
+    }
+    for k in frame.id.iter().chain(frame.contacts.iter().flatten()) {
+        h.update(&k.to_le_bytes());
+    }
+}
+
+/// The placeholder of `checksum` while the text is hashed.
+const UNSEALED: &str = "\"checksum\":\"0000000000000000\"";
+
+/// The checkpoint's JSON text `text`, serialised with `checksum:
+/// Some("0000000000000000")`, with the checksum of the whole text put in its
+/// place.
+pub(crate) fn seal(mut text: String) -> String {
+    let at = text
+        .rfind(UNSEALED)
+        .expect("a checkpoint serialised with its checksum placeholder");
+    let sum = Fnv::of(text.as_bytes()).hex();
+    text.replace_range(at..at + UNSEALED.len(), &format!("\"checksum\":\"{sum}\""));
+    text
+}
+
+/// The placeholder a checkpoint is serialised with before [`seal`].
+pub(crate) fn unsealed() -> Option<String> {
+    Some("0".repeat(16))
+}
+
+/// Reads the checkpoint at `path` and checks it is whole: its checksum
+/// matches its text (checkpoints written before the whole-file checksum
+/// carry the state's only, which is checked instead); one with neither is
+/// refused.
+pub(crate) fn read_checkpoint(path: &Path) -> Result<Checkpoint, Error> {
+    let format = |message: String| Error::Format {
+        path: path.to_owned(),
+        message,
+    };
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+        path: path.to_owned(),
+        source,
+    })?;
+    let cp: Checkpoint = serde_json::from_str(&text).map_err(|e| format(e.to_string()))?;
+    match (&cp.checksum, &cp.state_checksum) {
+        (Some(sum), _) => {
+            let field = format!("\"checksum\":\"{sum}\"");
+            let whole = text.rfind(&field).map(|at| {
+                let mut t = text.clone();
+                t.replace_range(at..at + field.len(), UNSEALED);
+                Fnv::of(t.as_bytes()).hex()
+            });
+            if whole.as_deref() != Some(sum.as_str()) {
+                return Err(format(
+                    "the file does not match its checksum: the checkpoint was edited or damaged since it was written (start the run again, or from an earlier copy)".into(),
+                ));
+            }
+        }
+        (None, Some(_)) => {}
+        (None, None) => {
+            return Err(format(
+                "the checkpoint carries no checksum (`checksum`, `state_checksum`): it cannot be told from an edited or damaged one (start the run again)".into(),
+            ));
+        }
+    }
+    Ok(cp)
 }
 
 /// FNV-1a (64 bit) of the state's JSON text, as hex: tells a checkpoint
 /// edited or damaged since it was written.
 pub fn state_checksum(state: &serde_json::Value) -> String {
     let text = serde_json::to_string(state).expect("a state serialises");
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in text.bytes() {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    Fnv::of(text.as_bytes()).hex()
+}
+
+/// Checks the checkpoint's state against its checksum.
+pub(crate) fn verify_state(path: &Path, cp: &Checkpoint) -> Result<(), Error> {
+    if let Some(sum) = &cp.state_checksum
+        && *sum != state_checksum(&cp.state)
+    {
+        return Err(Error::Format {
+            path: path.to_owned(),
+            message: "the state does not match its checksum: the checkpoint was edited or damaged since it was written (start the run again)".into(),
+        });
     }
-    format!("{h:016x}")
+    Ok(())
 }
 
 /// The paths where two JSON values differ, with both values (`a` first).
@@ -112,15 +246,7 @@ pub(crate) fn verify_checkpoint_allowing(
     cp: &Checkpoint,
     allowed: &[&str],
 ) -> Result<(), Error> {
-    let path = dir.join(CHECKPOINT_FILE);
-    if let Some(sum) = &cp.state_checksum
-        && *sum != state_checksum(&cp.state)
-    {
-        return Err(Error::Format {
-            path,
-            message: "the state does not match its checksum: the checkpoint was edited or damaged since it was written (start the run again)".into(),
-        });
-    }
+    verify_state(&dir.join(CHECKPOINT_FILE), cp)?;
     let config_path = dir.join(CONFIG_FILE);
     if let Ok(text) = std::fs::read_to_string(&config_path) {
         let written = RunConfig::from_ron(&text).map_err(|e| Error::Format {

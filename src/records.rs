@@ -284,6 +284,9 @@ mod tests {
             trajectory_frames: 3,
             temperatures,
             observers: [("user".to_owned(), "{\"seen\":[1,2]}".to_owned())].into(),
+            profiles_fnv: Some("00ff".into()),
+            trajectory_fnv: None,
+            checksum: Some("0".repeat(16)),
         }
     }
 

@@ -501,9 +501,9 @@ impl<P: PairPotential + 'static, D: PairDamping + 'static, K: BoundaryChoice>
     }
 
     /// Validates the setup and builds the simulation. The timestep is
-    /// checked against the stability limits of the potential's stiffest
-    /// contact and (velocity Verlet) the damping, with the message a run
-    /// file gets ([`crate::config::check_dt`]).
+    /// checked against the stability limit of the potential's stiffest
+    /// contact, with the message a run file gets
+    /// ([`crate::config::check_dt`]).
     pub fn build(self) -> Result<Simulation, Error> {
         if !(self.dt.is_finite() && self.dt > 0.0) {
             return Err(crate::config::ConfigError::out_of_range(
@@ -576,13 +576,7 @@ impl<P: PairPotential + 'static, D: PairDamping + 'static, K: BoundaryChoice>
                 ledger: None,
             }
         };
-        check_dt(
-            self.dt,
-            self.scheme,
-            &self.potential,
-            &self.damping,
-            &state.particles,
-        )?;
+        check_dt(self.dt, &self.potential, &state.particles)?;
         let shear_rate = state.boundary.shear_rate();
         let integrator = Integrator::new(
             self.potential,
@@ -608,31 +602,22 @@ impl<P: PairPotential + 'static, D: PairDamping + 'static, K: BoundaryChoice>
     }
 }
 
-/// The timestep checked against the disks' smallest diameter and mass (the
-/// limits of [`crate::config::check_dt`]).
-fn check_dt<P: PairPotential, D: PairDamping>(
-    dt: f64,
-    scheme: Scheme,
-    potential: &P,
-    damping: &D,
-    particles: &Particles,
-) -> Result<(), Error> {
+/// The timestep checked against the stability limit of the potential's
+/// stiffest contact between the lightest mobile disks of the smallest
+/// diameter (the limit and the message of [`crate::config::check_dt`]). The
+/// run file also checks the measured limit of velocity Verlet's damping
+/// (`RunConfig::dt_limit_damping`), a bound with a margin that builder users
+/// studying the scheme may go past.
+fn check_dt<P: PairPotential>(dt: f64, potential: &P, particles: &Particles) -> Result<(), Error> {
     let mass = (0..particles.len())
         .filter(|&i| particles.is_mobile(i))
         .map(|i| particles.mass[i])
         .fold(f64::INFINITY, f64::min);
     let d = particles.min_diameter();
-    // The damping of a half-overlapping pair: the coefficient in contact.
-    let damping = (scheme == Scheme::VelocityVerlet)
-        .then(|| {
-            let b = damping.coefficient(0.5 * d, d, potential.range(d));
-            crate::config::damping_dt_limit(b, mass)
-        })
-        .flatten();
     crate::config::check_dt(
         dt,
         crate::config::contact_dt_limit(potential.stiffness(d), mass),
-        damping,
+        None,
     )?;
     Ok(())
 }

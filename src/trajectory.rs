@@ -432,6 +432,8 @@ pub fn state_of_frame(config: &RunConfig, frame: &Frame) -> Result<serde_json::V
 /// The trajectory file of a run folder, open for appending frames.
 pub struct TrajectoryFile {
     writer: Writer,
+    /// The checksum of the frames written ([`crate::checkpoint::frame_hash`]).
+    checksum: crate::checkpoint::Fnv,
 }
 
 enum Writer {
@@ -442,8 +444,15 @@ enum Writer {
 impl TrajectoryFile {
     /// Opens `dir`'s trajectory: a new file, or (`keep: Some(k)`, a resumed
     /// run) the existing file cut back to its first `k` frames, the frames
-    /// of the checkpoint the run continues from.
-    pub fn open(dir: &Path, spec: &TrajectorySpec, keep: Option<u64>) -> Result<Self, Error> {
+    /// of the checkpoint the run continues from, once their checksum is
+    /// found to be `checksum` (the checkpoint's; `None` for a checkpoint
+    /// written before it was kept).
+    pub fn open(
+        dir: &Path,
+        spec: &TrajectorySpec,
+        keep: Option<u64>,
+        checksum: Option<&str>,
+    ) -> Result<Self, Error> {
         use rheodisk_traj::{GsdReader, GsdWriter};
         use rheodisk_traj::{XyzWriter, read_xyz};
         let path = dir.join(spec.format.file_name());
@@ -474,6 +483,20 @@ impl TrajectoryFile {
             }
             frames.into_iter().take(keep).collect()
         };
+        let mut hash = crate::checkpoint::Fnv::default();
+        for f in &kept {
+            crate::checkpoint::frame_hash(&mut hash, f);
+        }
+        if let Some(expected) = checksum
+            && hash.hex() != expected
+        {
+            return Err(Error::Format {
+                path: path.clone(),
+                message: format!(
+                    "its first {keep} frames are not those the checkpoint wrote: it is not the trajectory the checkpoint continues (restore it, or start the run again)"
+                ),
+            });
+        }
         let mut writer = match spec.format {
             TrajectoryFormat::Gsd => Writer::Gsd(GsdWriter::create(&path).map_err(err)?),
             TrajectoryFormat::Xyz => Writer::Xyz(XyzWriter::create(&path).map_err(err)?),
@@ -481,13 +504,25 @@ impl TrajectoryFile {
         for f in &kept {
             writer.write(f).map_err(err)?;
         }
-        Ok(TrajectoryFile { writer })
+        Ok(TrajectoryFile {
+            writer,
+            checksum: hash,
+        })
     }
 
     /// Appends `frame` whole.
     pub fn write(&mut self, frame: &Frame) -> Result<(), Error> {
         let path = self.path();
-        self.writer.write(frame).map_err(|e| format_error(&path, e))
+        self.writer
+            .write(frame)
+            .map_err(|e| format_error(&path, e))?;
+        crate::checkpoint::frame_hash(&mut self.checksum, frame);
+        Ok(())
+    }
+
+    /// The checksum of the frames written so far.
+    pub fn checksum(&self) -> crate::checkpoint::Fnv {
+        self.checksum
     }
 
     /// Frames written.

@@ -178,9 +178,10 @@ fn run_for_strain_between_walls_runs_the_strain_asked() {
 
 #[test]
 fn the_builder_refuses_an_unstable_dt_with_the_run_files_message() {
+    // Past 2 / sqrt(12 k / m) = 0.408 for k = 2 eps: every scheme.
     for (scheme, dt) in [
         (Scheme::ImplicitDamping, 0.45),
-        (Scheme::VelocityVerlet, 0.2),
+        (Scheme::PairwiseSplit, 0.41),
     ] {
         let built = Simulation::builder()
             .packing(Packing::bidisperse(100, 1.4).phi(0.82).seed(1))

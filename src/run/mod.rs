@@ -44,7 +44,9 @@ pub const OSCILLATION_FILE: &str = "oscillation.csv";
 pub const TEMPERATURE_FILE: &str = "temperature.csv";
 
 pub use crate::checkpoint::{Checkpoint, PERFORMANCE_FIELDS, state_checksum};
-use crate::checkpoint::{verify_checkpoint, verify_checkpoint_allowing};
+use crate::checkpoint::{
+    read_checkpoint, verify_checkpoint, verify_checkpoint_allowing, verify_state,
+};
 pub use crate::records::{temperature_csv, timeseries_csv, timeseries_csv_with};
 pub use crate::summary::{
     CreepSummary, CycleEstimate, OscillationSummary, StageSummary, StartupSummary, Summary,
@@ -125,15 +127,16 @@ pub fn start_until(
 /// The final state of the run folder `from` (its checkpoint's).
 pub(crate) fn final_state(from: &Path) -> Result<serde_json::Value, Error> {
     let path = from.join(CHECKPOINT_FILE);
-    let cp: Checkpoint = serde_json::from_str(&read(&path).map_err(|_| Error::Format {
-        path: path.clone(),
-        message:
-            "start: no checkpoint here to start from (the folder of a run, finished or not)".into(),
-    })?)
-    .map_err(|e| Error::Format {
-        path: path.clone(),
-        message: e.to_string(),
-    })?;
+    if !path.exists() {
+        return Err(Error::Format {
+            path,
+            message:
+                "start: no checkpoint here to start from (the folder of a run, finished or not)"
+                    .into(),
+        });
+    }
+    let cp = read_checkpoint(&path)?;
+    verify_state(&path, &cp)?;
     Ok(cp.state)
 }
 
@@ -186,12 +189,7 @@ impl Run {
     /// against the folder first): attach its observers again
     /// ([`Run::attach`]), then advance it; it goes on bit for bit.
     pub fn resume(dir: &Path) -> Result<Run, Error> {
-        let path = dir.join(CHECKPOINT_FILE);
-        let mut cp: Checkpoint =
-            serde_json::from_str(&read(&path)?).map_err(|e| Error::Format {
-                path: path.clone(),
-                message: e.to_string(),
-            })?;
+        let mut cp = read_checkpoint(&dir.join(CHECKPOINT_FILE))?;
         verify_checkpoint(dir, &cp)?;
         // The performance fields of config.ron take effect.
         if let Ok(written) = read(&dir.join(CONFIG_FILE))
@@ -212,6 +210,8 @@ impl Run {
             temperatures: cp.temperatures,
             profile: cp.profile,
             observers: cp.observers,
+            profiles_fnv: cp.profiles_fnv,
+            trajectory_fnv: cp.trajectory_fnv,
         };
         Run::continued(cp.config, cp.state, dir, resumed)
     }
@@ -231,10 +231,7 @@ pub fn extend(
 ) -> Result<RunOutcome, Error> {
     use crate::config::ConfigError;
     let path = dir.join(CHECKPOINT_FILE);
-    let mut cp: Checkpoint = serde_json::from_str(&read(&path)?).map_err(|e| Error::Format {
-        path: path.clone(),
-        message: e.to_string(),
-    })?;
+    let mut cp = read_checkpoint(&path)?;
     // An extension killed between its two writes left run.strain and
     // history apart: both are written again here.
     verify_checkpoint_allowing(dir, &cp, &["run.strain", "history"])?;
@@ -274,9 +271,10 @@ pub fn extend(
     // The checkpoint first, then config.ron (a kill between the two is
     // mended by extending again).
     cp.config = config.clone();
+    cp.checksum = crate::checkpoint::unsealed();
     write_atomic(
         &path,
-        serde_json::to_string(&cp).expect("serialises").as_bytes(),
+        crate::checkpoint::seal(serde_json::to_string(&cp).expect("serialises")).as_bytes(),
     )?;
     let mut written = config;
     if let Ok(text) = read(&dir.join(CONFIG_FILE))

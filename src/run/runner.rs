@@ -14,7 +14,7 @@ use super::{
     CHECKPOINT_FILE, CONFIG_FILE, OSCILLATION_FILE, PROFILE_FILE, PROFILES_FILE, Progress,
     RunOutcome, SUMMARY_FILE, TEMPERATURE_FILE, TIMESERIES_FILE, write_atomic,
 };
-use crate::checkpoint::{Checkpoint, state_checksum};
+use crate::checkpoint::{Checkpoint, Fnv, state_checksum};
 use crate::config::{BoundarySpec, ConfigError, Drive, RunConfig};
 use crate::protocol::Segment;
 use crate::records::Records;
@@ -53,6 +53,11 @@ pub(super) struct Resumed {
     pub(super) profile: Option<Profile>,
     /// The attached observers' parts of the checkpoint, by name.
     pub(super) observers: BTreeMap<String, String>,
+    /// The checksums of `profiles.csv` and of the trajectory's frames at
+    /// the checkpoint (`None` for a fresh run, or a checkpoint written
+    /// before they were kept).
+    pub(super) profiles_fnv: Option<String>,
+    pub(super) trajectory_fnv: Option<String>,
 }
 
 impl Resumed {
@@ -160,6 +165,8 @@ pub struct Run {
     strain_origin: f64,
     profile: Option<Profile>,
     profiles_len: u64,
+    /// The checksum of `profiles.csv` as written so far.
+    profiles_fnv: Fnv,
     trajectory: Option<TrajectoryOutput>,
     records: Records,
     counters_before: StepInfo,
@@ -287,14 +294,25 @@ impl Run {
             temperatures,
             profile,
             observers,
+            profiles_fnv,
+            trajectory_fnv,
         } = resumed;
-        let profiles_len = match (&profile, dir) {
-            (Some(_), Some(dir)) => open_profiles(&dir.join(PROFILES_FILE), profiles_bytes)?,
-            _ => 0,
+        // Every file a resume continues is checked before any is changed.
+        let profiles_path = dir.map(|d| d.join(PROFILES_FILE));
+        let profiles_checked = match (&profile, &profiles_path, profiles_bytes) {
+            (Some(_), Some(path), Some(len)) if len > 0 => {
+                Some(check_profiles(path, len, profiles_fnv.as_deref())?)
+            }
+            _ => None,
         };
         let trajectory = match (&config.run.trajectory, dir) {
             (Some(spec), Some(dir)) => Some(TrajectoryOutput {
-                file: TrajectoryFile::open(dir, spec, trajectory_frames)?,
+                file: TrajectoryFile::open(
+                    dir,
+                    spec,
+                    trajectory_frames,
+                    trajectory_fnv.as_deref(),
+                )?,
                 every: clock.per_sample
                     * ((spec.every / config.run.sample_every).round() as u64).max(1),
                 contacts: spec.contacts,
@@ -308,6 +326,10 @@ impl Run {
                 .into());
             }
             (None, _) => None,
+        };
+        let (profiles_len, profiles_fnv) = match (&profile, &profiles_path) {
+            (Some(_), Some(path)) => open_profiles(path, profiles_bytes, profiles_checked)?,
+            _ => (0, Fnv::default()),
         };
         let records = Records::new(
             &samples,
@@ -335,6 +357,7 @@ impl Run {
             strain_origin,
             profile,
             profiles_len,
+            profiles_fnv,
             trajectory,
             records,
             counters_before,
@@ -645,6 +668,7 @@ impl Run {
         {
             append(&dir.join(PROFILES_FILE), &rows)?;
             self.profiles_len += rows.len() as u64;
+            self.profiles_fnv.update(rows.as_bytes());
         }
         if let Err(e) = outcome.and(written) {
             // Keep what was computed: the time series up to the failure.
@@ -703,6 +727,9 @@ impl Run {
             trajectory_frames: self.trajectory.as_ref().map_or(0, |t| t.file.frames()),
             temperatures: self.temperatures.clone(),
             observers: self.observer_parts(),
+            profiles_fnv: (self.profile.is_some()).then(|| self.profiles_fnv.hex()),
+            trajectory_fnv: self.trajectory.as_ref().map(|t| t.file.checksum().hex()),
+            checksum: crate::checkpoint::unsealed(),
         };
         if !self.config.thermostat.is_none() {
             write_atomic(
@@ -712,7 +739,7 @@ impl Run {
         }
         write_atomic(
             &dir.join(CHECKPOINT_FILE),
-            self.records.checkpoint_json(&cp).as_bytes(),
+            crate::checkpoint::seal(self.records.checkpoint_json(&cp)).as_bytes(),
         )?;
         write_atomic(
             &dir.join(TIMESERIES_FILE),
@@ -898,26 +925,62 @@ fn apply_shear_drive(
     Ok(())
 }
 
+/// Checks that the first `len` bytes of `profiles.csv` are the ones a
+/// checkpoint wrote (their checksum `fnv`; its length alone for a checkpoint
+/// written before it was kept), without changing the file; returns their
+/// checksum.
+fn check_profiles(path: &Path, len: u64, fnv: Option<&str>) -> Result<Fnv, Error> {
+    let refuse = |what: String| Error::Format {
+        path: path.to_owned(),
+        message: format!(
+            "{what}: it is not the file the checkpoint continues (restore it, or start the run again)"
+        ),
+    };
+    let bytes = std::fs::read(path).map_err(|source| Error::Io {
+        path: path.to_owned(),
+        source,
+    })?;
+    if (bytes.len() as u64) < len {
+        return Err(refuse(format!(
+            "holds {} bytes, the checkpoint wrote {len}",
+            bytes.len()
+        )));
+    }
+    let hash = Fnv::of(&bytes[..len as usize]);
+    match fnv {
+        Some(expected) if hash.hex() != expected => Err(refuse(format!(
+            "its first {len} bytes differ from those the checkpoint wrote"
+        ))),
+        _ => Ok(hash),
+    }
+}
+
 /// Opens `profiles.csv` for appending: a fresh file with its header, or the
-/// file of a resumed run cut back to its length at the checkpoint.
-fn open_profiles(path: &Path, resumed_bytes: Option<u64>) -> Result<u64, Error> {
+/// file of a resumed run (checked by [`check_profiles`], its checksum
+/// `checked`) cut back to its length at the checkpoint; returns the length
+/// and the checksum so far.
+fn open_profiles(
+    path: &Path,
+    resumed_bytes: Option<u64>,
+    checked: Option<Fnv>,
+) -> Result<(u64, Fnv), Error> {
     let io = |source| Error::Io {
         path: path.to_owned(),
         source,
     };
-    match resumed_bytes {
-        Some(len) if len > 0 => {
+    match (resumed_bytes, checked) {
+        (Some(len), Some(hash)) if len > 0 => {
             let f = std::fs::OpenOptions::new()
                 .write(true)
                 .open(path)
                 .map_err(io)?;
             f.set_len(len).map_err(io)?;
-            Ok(len)
+            Ok((len, hash))
         }
         _ => {
             let header = format!("{}\n", ProfileFrame::CSV_HEADER);
             std::fs::write(path, &header).map_err(io)?;
-            Ok(header.len() as u64)
+            Ok((header.len() as u64, Fnv::of(header.as_bytes())))
         }
     }
 }
