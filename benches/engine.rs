@@ -34,6 +34,7 @@ fn prepared(n: usize, phi: f64, scheme: Scheme) -> Engine {
         particles,
         force: Vec::new(),
         boundary,
+        drive: Default::default(),
         step: 0,
         time: 0.0,
         ledger: None,

@@ -8,14 +8,21 @@
 //! The boundary is a Lees-Edwards box written from its definition in
 //! `PHYSICS.md` (the image above shifted in `x` by the accumulated strain
 //! times `L_y`, the offset kept in `[-L_x/2, L_x/2)`, a streaming velocity
-//! `gammadot y`): everything else, the minimum image, the wrap and the
-//! streaming velocities, is the trait's default. Sheared side by side with
-//! the library's `LeesEdwards` from the same disks, it gives the same time
-//! series bit for bit: the check that the integrator reads the box only
-//! through the trait.
+//! `gammadot y`): geometry only. It says that it shears (`Motion::Shear`)
+//! and how to move to a strain and a rate; everything else, the minimum
+//! image, the wrap and the streaming velocities, is the trait's default.
+//! How it moves in time is the drive's: a protocol of stages, each a
+//! `Drive` set through `Dynamics::set_drive`, runs on it as on the
+//! library's `LeesEdwards` (here a rate, another rate, an oscillation and
+//! a stress held by the box's inertia). Sheared side by side with
+//! `LeesEdwards` from the same disks, it gives the same time series bit for
+//! bit through every stage: the check that the integrator and the drive
+//! read the box only through the trait.
 
+use rheodisk::boundary::Drive;
 use rheodisk::{
-    Boundary, FireParams, HarmonicAttractive, OverlapDamping, Packing, Sample, Simulation, Thermo,
+    Boundary, FireParams, HarmonicAttractive, Motion, OverlapDamping, Packing, Sample, Simulation,
+    Thermo,
 };
 use serde::{Deserialize, Serialize};
 use std::sync::{Arc, Mutex};
@@ -53,8 +60,14 @@ impl Boundary for MyShearBox {
     fn offset(&self) -> f64 {
         self.wrapped()
     }
-    fn advance(&mut self, dt: f64) {
-        self.strain += self.rate * dt;
+    fn motion(&self) -> Motion {
+        Motion::Shear
+    }
+    fn shear_to(&mut self, strain: f64) {
+        self.strain = strain;
+    }
+    fn set_shear_rate(&mut self, rate: f64) {
+        self.rate = rate;
     }
 }
 
@@ -67,9 +80,29 @@ impl rheodisk::Observer for Shared {
     }
 }
 
-fn main() {
+pub fn main() {
     let packing = Packing::bidisperse(500, 1.4).phi(0.84).seed(3);
     let rate = 1e-2;
+    let (amplitude, period) = (0.01, 200.0);
+    let stages = [
+        (Drive::Rate(rate), 2500),
+        (Drive::Rate(3e-3), 2500),
+        (
+            Drive::Oscillatory {
+                amplitude,
+                omega: std::f64::consts::TAU / period,
+            },
+            1000,
+        ),
+        (
+            Drive::Stress {
+                sigma0: 1e-3,
+                inertia: 2.0,
+                from_rest: false,
+            },
+            1000,
+        ),
+    ];
     let mut disks = packing.generate();
     let (lx, ly) = packing.box_lengths();
     let potential = HarmonicAttractive::new(2e-4).unwrap();
@@ -105,7 +138,11 @@ fn main() {
         } else {
             b.shear_rate(rate).build().unwrap()
         };
-        sim.advance(5000, &mut |_| {}).unwrap();
+        // The protocol: each stage a drive, then its steps.
+        for (drive, steps) in stages {
+            sim.dynamics_mut().set_drive(drive).unwrap();
+            sim.advance(steps, &mut |_| {}).unwrap();
+        }
         drop(sim); // and with it the observer's handle
         let thermo = Arc::try_unwrap(thermo).expect("the only handle left");
         thermo.into_inner().unwrap().samples
@@ -119,10 +156,12 @@ fn main() {
         bits(&library),
         "the user box and LeesEdwards differ"
     );
-    let mean = |s: &[Sample]| s[50..].iter().map(|x| x.sigma).sum::<f64>() / (s.len() - 50) as f64;
+    let mean = |s: &[Sample]| s.iter().map(|x| x.sigma).sum::<f64>() / s.len() as f64;
     println!(
-        "MyShearBox and LeesEdwards: {} samples, identical bits; sigma = {:.4e} (strain 2-10)",
+        "MyShearBox and LeesEdwards through 4 stages: {} samples, identical bits; sigma = {:.4e} (strain 2-5 at 1e-2), {:.4e} (strain 5.5-6.5 at 3e-3); strain {:.4} at the end of the stress stage",
         mine.len(),
-        mean(&mine)
+        mean(&mine[20..50]),
+        mean(&mine[70..100]),
+        mine[mine.len() - 1].strain
     );
 }

@@ -17,6 +17,7 @@ impl RunConfig {
     /// so) or from a serialised state.
     pub fn simulation(&self, state: Option<serde_json::Value>) -> Result<Simulation, Error> {
         self.validate()?;
+        let state = state.map(crate::checkpoint::migrate_state);
         match self.potential {
             PotentialSpec::HarmonicAttractive { u, eps } => {
                 self.with_box(HarmonicAttractive::with_eps(u, eps)?, state)
@@ -65,10 +66,12 @@ impl RunConfig {
                 with_damping(b.boundary(walls).state(state), self.damping)
             }
             (BoundarySpec::Walls { thickness, .. }, None) => {
-                let (particles, walls) = self.channel(&potential, thickness)?;
+                let (particles, walls, drive) = self.channel(&potential, thickness)?;
                 let lengths = (walls.lx(), walls.ly());
                 with_damping(
-                    b.particles(particles, lengths).boundary(walls),
+                    b.particles(particles, lengths)
+                        .boundary(walls)
+                        .drive(rheodisk_boundary::Drive::Wall(drive)),
                     self.damping,
                 )
             }
@@ -76,13 +79,13 @@ impl RunConfig {
     }
 
     /// The random packing, relaxed in its periodic box, cut into a channel
-    /// between rough walls ([`crate::walls::cut_channel`]) and driven by the
-    /// first stage.
+    /// between rough walls ([`crate::walls::cut_channel`]), and the first
+    /// stage's drive of its top wall.
     fn channel<P: PairPotential>(
         &self,
         potential: &P,
         thickness: f64,
-    ) -> Result<(Particles, Walls), Error> {
+    ) -> Result<(Particles, Walls, WallDrive), Error> {
         let packing = self.packing();
         packing.validate()?;
         let mut particles = packing.generate();
@@ -95,16 +98,15 @@ impl RunConfig {
             fire::minimise(&mut particles, &Periodic::new(lx, h)?, potential, params)?;
         }
         let gap = self.max_range() + self.integrator.skin + 1.0;
-        let (particles, mut walls) = crate::walls::cut_channel(
+        let (particles, walls) = crate::walls::cut_channel(
             particles,
             (lx, h),
             thickness,
             self.max_range(),
             gap,
-            WallDrive::Rate(0.0),
         )?;
         let first = self.schedule()[0].drive;
-        walls.set_drive(self.wall_drive(first, &walls, &particles))?;
+        let drive = self.wall_drive(first, walls.lx(), &particles);
         let mut particles = particles;
         if let Drive::Rate(rate) = first {
             // Start from the steady profile of uniform shear rather than at
@@ -119,13 +121,13 @@ impl RunConfig {
                 };
             }
         }
-        Ok((particles, walls))
+        Ok((particles, walls, drive))
     }
 
-    /// The walls' drive for a stage: rate, or the force `sigma0 L_x` on a
-    /// top wall of mass `boundary.Walls.mass` (the mass of its disks by
-    /// default).
-    pub fn wall_drive(&self, drive: Drive, walls: &Walls, particles: &Particles) -> WallDrive {
+    /// The walls' drive for a stage in a box of length `lx`: rate, or the
+    /// force `sigma0 L_x` on a top wall of mass `boundary.Walls.mass` (the
+    /// mass of its disks by default).
+    pub fn wall_drive(&self, drive: Drive, lx: f64, particles: &Particles) -> WallDrive {
         match drive {
             Drive::Rate(r) => WallDrive::Rate(r),
             // Walls do not oscillate (`validate` says so): at rest.
@@ -145,7 +147,7 @@ impl RunConfig {
                         .sum()
                 });
                 WallDrive::Force {
-                    force: sigma0 * walls.lx(),
+                    force: sigma0 * lx,
                     mass,
                 }
             }

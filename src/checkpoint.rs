@@ -61,6 +61,67 @@ pub fn state_checksum(state: &serde_json::Value) -> String {
     format!("{h:016x}")
 }
 
+/// A state in the layout of now. Before the drive had its own place in the
+/// state (`State::drive`), the box carried it: a Lees-Edwards box its
+/// `drive` (the law, left out for a constant rate) and strain `travel`, a
+/// box between walls its `drive` (the wall drive), the top wall's
+/// `velocity` and `displacement` and the `force` on the walls. These move
+/// into `drive` (`law`, `travel`, `wall`), and the walls' box gets the wall
+/// strain `displacement / l_y` it used to compute. A state in the layout of
+/// now (or of a steady shear, the same in both) is returned as it is. The
+/// checksum of a checkpoint is that of the state as stored: verify it
+/// before migrating.
+pub fn migrate_state(mut state: serde_json::Value) -> serde_json::Value {
+    use serde_json::{Map, Value};
+    let Some(top) = state.as_object_mut() else {
+        return state;
+    };
+    if top.contains_key("drive") {
+        return state;
+    }
+    let Some(Value::Object(b)) = top.get_mut("boundary") else {
+        return state;
+    };
+    let mut drive = Map::new();
+    let walls = ["bottom", "top", "velocity", "displacement"]
+        .iter()
+        .all(|k| b.contains_key(*k));
+    if walls {
+        let number = |b: &Map<String, Value>, k: &str| b.get(k).and_then(Value::as_f64);
+        let (Some(bottom), Some(top), Some(displacement)) = (
+            number(b, "bottom"),
+            number(b, "top"),
+            number(b, "displacement"),
+        ) else {
+            return state;
+        };
+        b.insert(
+            "strain".into(),
+            serde_json::json!(displacement / (top - bottom)),
+        );
+        if let Some(law) = b.remove("drive") {
+            drive.insert("law".into(), serde_json::json!({ "Wall": law }));
+        }
+        let mut wall = Map::new();
+        for k in ["velocity", "displacement", "force"] {
+            if let Some(v) = b.remove(k) {
+                wall.insert(k.into(), v);
+            }
+        }
+        drive.insert("wall".into(), Value::Object(wall));
+    } else if b.contains_key("shear_rate") {
+        for (old, new) in [("drive", "law"), ("travel", "travel")] {
+            if let Some(v) = b.remove(old) {
+                drive.insert(new.into(), v);
+            }
+        }
+    }
+    if !drive.is_empty() {
+        top.insert("drive".into(), Value::Object(drive));
+    }
+    state
+}
+
 /// The paths where two JSON values differ, with both values (`a` first).
 fn differences(path: &str, a: &serde_json::Value, b: &serde_json::Value, out: &mut Vec<String>) {
     use serde_json::Value;

@@ -43,7 +43,7 @@ pub use simulation::{
 };
 
 pub use rheodisk_boundary::{
-    self as boundary, Boundary, LeesEdwards, Periodic, Vec2, WallDrive, Walls,
+    self as boundary, Boundary, DriveState, LeesEdwards, Motion, Periodic, Vec2, WallDrive, Walls,
 };
 pub use rheodisk_integrate::{
     self as integrate, FullRangeDamping, NoDamping, OverlapDamping, PairDamping, PairSums,

@@ -18,7 +18,7 @@
 
 use crate::config::{BoundarySpec, Drive, RunConfig};
 use crate::{Error, Simulation};
-use rheodisk_boundary::{Boundary, LeesEdwards, ShearDrive, Walls};
+use rheodisk_boundary::{Motion, WallState};
 use rheodisk_integrate::{Particles, StepInfo};
 use rheodisk_observe::{Observer, Profile, ProfileFrame, Sample, Snapshot};
 use std::path::{Path, PathBuf};
@@ -42,7 +42,7 @@ pub const OSCILLATION_FILE: &str = "oscillation.csv";
 /// sample (`strain,time,t_kin,t_conf`).
 pub const TEMPERATURE_FILE: &str = "temperature.csv";
 
-pub use crate::checkpoint::{Checkpoint, PERFORMANCE_FIELDS, state_checksum};
+pub use crate::checkpoint::{Checkpoint, PERFORMANCE_FIELDS, migrate_state, state_checksum};
 use crate::checkpoint::{verify_checkpoint, verify_checkpoint_allowing};
 use crate::records::Records;
 pub use crate::records::{temperature_csv, timeseries_csv, timeseries_csv_with};
@@ -389,66 +389,38 @@ struct Resumed {
 /// Sets the drive of the box to `drive` (a stage's; a no-op when it has it
 /// already, so that a resumed stage goes on where it stopped).
 fn apply_drive(config: &RunConfig, sim: &mut Simulation, drive: Drive) -> Result<(), Error> {
-    if let Some(le) = sim.dynamics().lees_edwards() {
-        return apply_shear_drive(config, sim, &le, drive);
-    }
-    let Some(now) = sim.dynamics().snapshot().walls else {
-        return Ok(());
+    let dynamics = sim.dynamics();
+    let typed = match dynamics.motion() {
+        Motion::Shear => apply_shear_drive(config, sim, drive),
+        Motion::Walls { .. } => rheodisk_boundary::Drive::Wall(config.wall_drive(
+            drive,
+            dynamics.snapshot().box_lengths.0,
+            dynamics.particles(),
+        )),
+        Motion::Rest => return Ok(()),
     };
-    let drive = config.wall_drive(drive, &now, sim.dynamics().particles());
-    if now.drive() != drive
-        && let Some(walls) = sim.dynamics_mut().walls_mut()
-    {
-        walls.set_drive(drive)?;
-    }
+    sim.dynamics_mut().set_drive(typed)?;
     Ok(())
 }
 
 /// The Lees-Edwards form of [`apply_drive`]: a constant rate, an
 /// oscillation from the current strain, or the stress-controlled rate with
 /// the run's `box_inertia`.
-fn apply_shear_drive(
-    config: &RunConfig,
-    sim: &mut Simulation,
-    now: &LeesEdwards,
-    drive: Drive,
-) -> Result<(), Error> {
-    let same = match (drive, now.drive()) {
-        (Drive::Rate(r), ShearDrive::Rate) => r.to_bits() == now.shear_rate().to_bits(),
-        (
-            Drive::Oscillatory { amplitude, omega },
-            ShearDrive::Oscillatory {
-                amplitude: a,
-                omega: w,
-                ..
-            },
-        ) => amplitude.to_bits() == a.to_bits() && omega.to_bits() == w.to_bits(),
-        (Drive::Stress(s0), ShearDrive::Stress { sigma0, inertia }) => {
-            s0.to_bits() == sigma0.to_bits()
-                && config.box_inertia.map(f64::to_bits) == Some(inertia.to_bits())
+fn apply_shear_drive(config: &RunConfig, sim: &Simulation, drive: Drive) -> rheodisk_boundary::Drive {
+    match drive {
+        Drive::Rate(r) => rheodisk_boundary::Drive::Rate(r),
+        Drive::Oscillatory { amplitude, omega } => {
+            rheodisk_boundary::Drive::Oscillatory { amplitude, omega }
         }
-        _ => false,
-    };
-    if same {
-        return Ok(());
+        // A fresh packing held at a stress from the first step starts at
+        // rest (a creep from a quiescent state); otherwise the rate goes on
+        // from the box's.
+        Drive::Stress(sigma0) => rheodisk_boundary::Drive::Stress {
+            sigma0,
+            inertia: config.box_inertia.unwrap_or(f64::NAN),
+            from_rest: sim.dynamics().steps() == 0 && config.start.is_none(),
+        },
     }
-    let inertia = config.box_inertia.unwrap_or(f64::NAN);
-    // A fresh packing held at a stress from the first step starts at rest
-    // (a creep from a quiescent state); otherwise the rate goes on from the
-    // box's.
-    let from_rest = sim.dynamics().steps() == 0 && config.start.is_none();
-    sim.dynamics_mut()
-        .change_shear_drive(&mut |b: &mut LeesEdwards| match drive {
-            Drive::Rate(r) => b.set_rate(r),
-            Drive::Oscillatory { amplitude, omega } => b.oscillate(amplitude, omega),
-            Drive::Stress(sigma0) => {
-                if from_rest {
-                    b.set_rate(0.0)?;
-                }
-                b.hold_stress(sigma0, inertia)
-            }
-        })?;
-    Ok(())
 }
 
 /// Opens `profiles.csv` for appending: a fresh file with its header, or the
@@ -764,7 +736,7 @@ fn execute(
 
 /// Checks that every mobile disk is still between the walls' outer faces
 /// (`y_b - t` to `y_t + t`: inside a wall layer at most).
-fn check_confined(p: &Particles, w: &Walls) -> Result<(), Error> {
+fn check_confined(p: &Particles, w: &WallState) -> Result<(), Error> {
     let t = w.bottom();
     for (i, r) in p.pos.iter().enumerate() {
         if p.is_mobile(i) && !(r.y > w.bottom() - t && r.y < w.top() + t) {

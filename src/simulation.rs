@@ -1,7 +1,7 @@
 //! The pipeline builder and the running simulation.
 
 use crate::{Error, Packing};
-use rheodisk_boundary::{Boundary, BoundaryError, LeesEdwards, Periodic, Walls};
+use rheodisk_boundary::{Boundary, Drive, DriveState, LeesEdwards, Motion, Periodic};
 use rheodisk_integrate::Thermostat;
 use rheodisk_integrate::fire::{self, FireInfo, FireParams};
 use rheodisk_integrate::{
@@ -36,16 +36,15 @@ pub trait Dynamics: Send {
     fn strain(&self) -> f64;
     /// The disks.
     fn particles(&self) -> &Particles;
-    /// The rough walls, to change their drive (`None` without walls).
-    fn walls_mut(&mut self) -> Option<&mut Walls>;
-    /// The Lees-Edwards box (`None` for other boxes).
-    fn lees_edwards(&self) -> Option<LeesEdwards>;
-    /// Changes the drive of a Lees-Edwards box through `f` (see
-    /// [`Integrator::change_shear_drive`]); `false` for other boxes.
-    fn change_shear_drive(
-        &mut self,
-        f: &mut dyn FnMut(&mut LeesEdwards) -> Result<(), BoundaryError>,
-    ) -> Result<bool, IntegrateError>;
+    /// What a drive may move in the box ([`Boundary::motion`]).
+    fn motion(&self) -> Motion;
+    /// The drive's state: the law the box (or the top wall) follows now.
+    fn drive(&self) -> DriveState;
+    /// Follows `drive` from the next step on, on any box that can follow it
+    /// (see [`Integrator::set_drive`]): a no-op returning `false` when the
+    /// box follows it already; a drive the box cannot follow is an error
+    /// naming it.
+    fn set_drive(&mut self, drive: Drive) -> Result<bool, IntegrateError>;
 }
 
 impl<P, D, B> Dynamics for Integrator<P, D, B>
@@ -60,7 +59,7 @@ where
 
     fn snapshot(&self) -> Snapshot<'_> {
         let s = self.state();
-        let walls = s.boundary.walls().copied();
+        let walls = s.drive.walls(&s.boundary);
         Snapshot {
             step: s.step,
             time: s.time,
@@ -101,19 +100,16 @@ where
         &self.state().particles
     }
 
-    fn walls_mut(&mut self) -> Option<&mut Walls> {
-        Integrator::walls_mut(self)
+    fn motion(&self) -> Motion {
+        self.state().boundary.motion()
     }
 
-    fn lees_edwards(&self) -> Option<LeesEdwards> {
-        self.state().boundary.lees_edwards().copied()
+    fn drive(&self) -> DriveState {
+        *Integrator::drive(self)
     }
 
-    fn change_shear_drive(
-        &mut self,
-        f: &mut dyn FnMut(&mut LeesEdwards) -> Result<(), BoundaryError>,
-    ) -> Result<bool, IntegrateError> {
-        Integrator::change_shear_drive(self, f)
+    fn set_drive(&mut self, drive: Drive) -> Result<bool, IntegrateError> {
+        Integrator::set_drive(self, drive)
     }
 }
 
@@ -169,6 +165,7 @@ impl Simulation {
             observers: Vec::new(),
             state: None,
             boundary: AutoBoundary,
+            drive: None,
             thermostat: None,
             energy_ledger: false,
         }
@@ -258,6 +255,7 @@ pub struct SimulationBuilder<P, D, K = AutoBoundary> {
     observers: Vec<Box<dyn Observer>>,
     state: Option<serde_json::Value>,
     boundary: K,
+    drive: Option<Drive>,
     thermostat: Option<Arc<dyn Thermostat>>,
     energy_ledger: bool,
 }
@@ -373,6 +371,7 @@ impl<P: PairPotential + 'static, D: PairDamping + 'static, K: BoundaryChoice>
             observers: self.observers,
             state: self.state,
             boundary,
+            drive: self.drive,
             thermostat: self.thermostat,
             energy_ledger: self.energy_ledger,
         }
@@ -381,6 +380,15 @@ impl<P: PairPotential + 'static, D: PairDamping + 'static, K: BoundaryChoice>
     /// Lees-Edwards shear at rate `gammadot` (without it: a periodic box at rest).
     pub fn shear_rate(mut self, gammadot: f64) -> Self {
         self.shear_rate = Some(gammadot);
+        self
+    }
+
+    /// The drive a fresh packing or given disks start with (default: the
+    /// box's constant rate, between walls the walls at rest); a drive the
+    /// box cannot follow is an error of [`build`](Self::build). A saved
+    /// [`state`](Self::state) keeps its own drive.
+    pub fn drive(mut self, drive: Drive) -> Self {
+        self.drive = Some(drive);
         self
     }
 
@@ -466,8 +474,10 @@ impl<P: PairPotential + 'static, D: PairDamping + 'static, K: BoundaryChoice>
     /// A [`shear_rate`](Self::shear_rate) that differs from the state's takes
     /// over from the state's strain on (a rate step); the stored forces, whose
     /// damping part depends on the rate, are then recomputed.
+    /// A state written in an earlier layout (the drive inside the box) is
+    /// read in the layout of now ([`crate::run::migrate_state`]).
     pub fn state(mut self, state: serde_json::Value) -> Self {
-        self.state = Some(state);
+        self.state = Some(crate::checkpoint::migrate_state(state));
         self
     }
 
@@ -500,7 +510,7 @@ impl<P: PairPotential + 'static, D: PairDamping + 'static, K: BoundaryChoice>
             let rate = state.boundary.shear_rate();
             // A box whose rate evolves (an oscillation, stress control) keeps
             // its drive: the run's stages set the next one.
-            let constant = state.boundary.strain_travel().is_none();
+            let constant = state.drive.travel().is_none();
             if constant
                 && self
                     .shear_rate
@@ -508,6 +518,7 @@ impl<P: PairPotential + 'static, D: PairDamping + 'static, K: BoundaryChoice>
             {
                 let b = &state.boundary;
                 state.boundary = make_box(b.lx(), b.ly(), b.strain())?;
+                state.drive = DriveState::default();
                 state.force.clear();
             }
             state
@@ -526,7 +537,7 @@ impl<P: PairPotential + 'static, D: PairDamping + 'static, K: BoundaryChoice>
                     });
                 }
             };
-            let boundary = make_box(lx, ly, 0.0)?;
+            let mut boundary = make_box(lx, ly, 0.0)?;
             if let Some(params) = self.relax {
                 relaxation = Some(fire::minimise(
                     &mut particles,
@@ -535,10 +546,15 @@ impl<P: PairPotential + 'static, D: PairDamping + 'static, K: BoundaryChoice>
                     params,
                 )?);
             }
+            let drive = match self.drive {
+                Some(d) => DriveState::new(d, &mut boundary)?,
+                None => DriveState::default(),
+            };
             State {
                 particles,
                 force: Vec::new(),
                 boundary,
+                drive,
                 step: 0,
                 time: 0.0,
                 ledger: None,

@@ -2,7 +2,7 @@
 //! block-average errors over the window, the walls' and the stages'.
 
 use crate::config::{Drive, RunConfig};
-use rheodisk_boundary::Walls;
+use rheodisk_boundary::WallState;
 use rheodisk_integrate::StepInfo;
 use rheodisk_observe::{Band, ClosedBalance, Estimate, Sample, WallSample, block_average};
 use rheodisk_potential::PotentialSpec;
@@ -274,7 +274,7 @@ impl Summary {
         steps: u64,
         info: StepInfo,
         wall_seconds: f64,
-        walls: Option<&Walls>,
+        walls: Option<&WallState>,
     ) -> Option<Self> {
         let blocks = config.run.blocks;
         let est = |f: fn(&Sample) -> f64| {

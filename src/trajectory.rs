@@ -425,6 +425,7 @@ pub fn state_of_frame(config: &RunConfig, frame: &Frame) -> Result<serde_json::V
         particles,
         force: vector("force"),
         boundary,
+        drive: Default::default(),
         step: 0,
         time: 0.0,
         ledger: None,

@@ -11,7 +11,7 @@
 //! periodic image of the bottom wall never meets the top wall.
 
 use crate::config::ConfigError;
-use rheodisk_boundary::{BoundaryError, WallDrive, Walls};
+use rheodisk_boundary::{BoundaryError, Walls};
 use rheodisk_integrate::{BOTTOM_WALL, MOBILE, Particles, TOP_WALL};
 
 /// The channel cut from `particles` in the periodic box `(lx, h)`: the
@@ -26,7 +26,6 @@ pub fn cut_channel(
     thickness: f64,
     range: f64,
     gap: f64,
-    drive: WallDrive,
 ) -> Result<(Particles, Walls), crate::Error> {
     if !(thickness.is_finite() && thickness >= range) {
         return Err(ConfigError::out_of_range(
@@ -64,7 +63,7 @@ pub fn cut_channel(
     for v in &mut particles.vel {
         *v = rheodisk_boundary::Vec2::zeros();
     }
-    let walls = Walls::new(lx, h + gap, bottom, top, drive).map_err(|e: BoundaryError| e)?;
+    let walls = Walls::new(lx, h + gap, bottom, top).map_err(|e: BoundaryError| e)?;
     Ok((particles, walls))
 }
 
@@ -78,13 +77,13 @@ mod tests {
         let pos: Vec<Vec2> = (0..20).map(|k| Vec2::new(0.5, 0.5 + k as f64)).collect();
         let p = Particles::at_rest(pos, vec![1.0; 20]);
         let (p, w) =
-            cut_channel(p.clone(), (3.0, 20.0), 2.0, 1.1, 3.0, WallDrive::Rate(1e-3)).unwrap();
+            cut_channel(p.clone(), (3.0, 20.0), 2.0, 1.1, 3.0).unwrap();
         let tags: Vec<u8> = p.wall.clone();
         assert_eq!(&tags[..2], &[BOTTOM_WALL; 2]);
         assert_eq!(&tags[18..], &[TOP_WALL; 2]);
         assert!(tags[2..18].iter().all(|&t| t == MOBILE));
         assert_eq!((w.bottom(), w.top(), w.l_y()), (2.0, 18.0, 16.0));
-        let err = cut_channel(p, (3.0, 20.0), 1.0, 1.1, 3.0, WallDrive::Rate(1e-3))
+        let err = cut_channel(p, (3.0, 20.0), 1.0, 1.1, 3.0)
             .unwrap_err()
             .to_string();
         assert!(

@@ -304,7 +304,11 @@ fn stress_control_from_the_light_sums_has_the_bits_of_the_full_sums() {
             let mut sim = cfg.simulation(None).unwrap();
             sim.advance(100, &mut |_| {}).unwrap();
             sim.dynamics_mut()
-                .change_shear_drive(&mut |b| b.hold_stress(sigma0, inertia))
+                .set_drive(rheodisk::boundary::Drive::Stress {
+                    sigma0,
+                    inertia,
+                    from_rest: false,
+                })
                 .unwrap();
             // (sigma of the full sums, the rate after the step's feed).
             let mut feed = Vec::new();

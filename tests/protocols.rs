@@ -258,12 +258,20 @@ fn the_offset_and_the_streaming_motion_return_after_every_cycle() {
     let pos = vec![Vec2::new(3.0, 25.0), Vec2::new(18.0, 8.0)];
     let p = rheodisk::Particles::at_rest(pos.clone(), vec![1.0, 1.4]);
     let mut b = LeesEdwards::at_strain(lx, ly, 1e-3, 7.3).unwrap();
-    b.oscillate(g0, omega).unwrap();
+    let drive = rheodisk::boundary::DriveState::new(
+        rheodisk::boundary::Drive::Oscillatory {
+            amplitude: g0,
+            omega,
+        },
+        &mut b,
+    )
+    .unwrap();
     let (strain0, offset0) = (b.strain(), b.offset());
     let state = State {
         particles: p,
         force: vec![],
         boundary: b,
+        drive,
         step: 0,
         time: 0.0,
         ledger: None,
@@ -342,11 +350,19 @@ fn the_list_holds_every_pair_at_every_phase_of_an_oscillation() {
         p.vel = random_velocities(&mut r, 150, 0.05);
         let dt = 0.1;
         let mut b = LeesEdwards::at_strain(lx, ly, 0.0, 2.7 * seed as f64).unwrap();
-        b.oscillate(g0, TAU / (steps_per_cycle * dt)).unwrap();
+        let drive = rheodisk::boundary::DriveState::new(
+            rheodisk::boundary::Drive::Oscillatory {
+                amplitude: g0,
+                omega: TAU / (steps_per_cycle * dt),
+            },
+            &mut b,
+        )
+        .unwrap();
         let state = State {
             particles: p,
             force: vec![],
             boundary: b,
+            drive,
             step: 0,
             time: 0.0,
             ledger: None,

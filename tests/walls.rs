@@ -415,9 +415,11 @@ mod confinement {
             let mut worst = (f64::INFINITY, f64::NEG_INFINITY);
             for seg in cfg.schedule() {
                 let particles = sim.dynamics().particles().clone();
-                let walls = sim.dynamics_mut().walls_mut().unwrap();
-                let d = cfg.wall_drive(seg.drive, walls, &particles);
-                walls.set_drive(d).unwrap();
+                let lx = sim.dynamics().snapshot().box_lengths.0;
+                let d = cfg.wall_drive(seg.drive, lx, &particles);
+                sim.dynamics_mut()
+                    .set_drive(rheodisk::boundary::Drive::Wall(d))
+                    .unwrap();
                 sim.advance(seg.end - seg.start, &mut |s| {
                     let p = s.particles;
                     for (i, r) in p.pos.iter().enumerate() {

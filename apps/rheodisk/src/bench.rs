@@ -246,7 +246,6 @@ fn build(a: &BenchArgs, scheme: Scheme, threads: usize) -> Result<Simulation> {
                 2.0_f64.max(range),
                 range,
                 range + a.skin + 1.0,
-                rheodisk::WallDrive::Rate(a.gammadot),
             )?;
             b.particles(
                 p,
@@ -256,6 +255,9 @@ fn build(a: &BenchArgs, scheme: Scheme, threads: usize) -> Result<Simulation> {
                 ),
             )
             .boundary(walls)
+            .drive(rheodisk::boundary::Drive::Wall(rheodisk::WallDrive::Rate(
+                a.gammadot,
+            )))
             .build()?
         }
         other => anyhow::bail!("--boundary {other}: allowed are lees-edwards, walls"),

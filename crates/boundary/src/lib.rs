@@ -1,5 +1,8 @@
 //! Simulation boxes for 2D disks: [`Periodic`], [`LeesEdwards`] shear, and
-//! rough [`Walls`] driven at imposed rate or imposed force.
+//! rough [`Walls`]; and their drives ([`drive`]): the time law of the box or
+//! of the top wall (a rate, an oscillation, a stress held by the box's
+//! inertia, a wall at a rate or pulled by a force), which follows any box
+//! through the geometry of [`Boundary`].
 //!
 //! The box is `[0, L_x) x [0, L_y)`. Velocities in rheodisk are *peculiar*
 //! velocities `c = v - u(r)` relative to the streaming profile
@@ -13,14 +16,22 @@
 
 #![warn(missing_docs)]
 
+pub mod drive;
+
+pub use drive::{Drive, DriveState, Feedback, Law, WallDrive, WallMotion, WallState};
+
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
 /// A position or separation in the plane.
 pub type Vec2 = Vector2<f64>;
 
-/// Geometry and driving of the simulation box, as seen by the pair loop and
-/// the integrator.
+/// Geometry of the simulation box, as seen by the pair loop and the
+/// integrator: lengths, strain and offset, the streaming rate, the minimum
+/// image and the wrap, and the moves a drive makes ([`Boundary::shear_to`],
+/// [`Boundary::shear_by`], [`Boundary::set_shear_rate`]). How the box moves
+/// in time is not the box's business: that is the [`DriveState`]'s, which
+/// follows any box through these methods.
 pub trait Boundary: Copy + Send + Sync + std::fmt::Debug {
     /// Box length in `x`.
     fn lx(&self) -> f64;
@@ -30,7 +41,9 @@ pub trait Boundary: Copy + Send + Sync + std::fmt::Debug {
     fn area(&self) -> f64 {
         self.lx() * self.ly()
     }
-    /// Imposed shear rate `gammadot` (zero for a periodic box). Units 1/time.
+    /// Streaming rate `gammadot` of the profile `u = gammadot y x_hat` the
+    /// pair loop and the drift use (zero for a periodic box and between
+    /// walls). Units 1/time.
     fn shear_rate(&self) -> f64;
     /// Accumulated strain since the start of the run (not wrapped).
     fn strain(&self) -> f64;
@@ -82,65 +95,57 @@ pub trait Boundary: Copy + Send + Sync + std::fmt::Debug {
         r.y = into_edge(r.y, ly);
     }
 
-    /// Advances the imposed strain by `gammadot dt` (under [`Walls`]: moves
-    /// the top wall by `v_w dt`; under an oscillating [`LeesEdwards`] box:
-    /// to `gamma(t + dt)`).
-    fn advance(&mut self, dt: f64);
+    /// What a drive may move in this box: nothing ([`Motion::Rest`]), the
+    /// box's strain ([`Motion::Shear`]), or the top one of two rough walls
+    /// ([`Motion::Walls`]). [`DriveState`] refuses, by name, a drive the box
+    /// cannot follow.
+    fn motion(&self) -> Motion;
 
-    /// The streaming rate the positions drift with over the next step of
-    /// `dt`: the strain increment of [`Boundary::advance`] over `dt`, so that
-    /// the affine part of the motion follows the box exactly. The constant
-    /// [`Boundary::shear_rate`] unless the rate changes in time.
-    #[inline(always)]
-    fn drift_rate(&self, dt: f64) -> f64 {
-        let _ = dt;
-        self.shear_rate()
+    /// Moves the box to the strain `strain` (the offset with it): the
+    /// oscillation sets the strain from its step count. Between rough walls
+    /// the strain is the top wall's displacement over `l_y`; a box at rest
+    /// ignores it.
+    fn shear_to(&mut self, strain: f64);
+
+    /// Moves the box's strain by the increment `dstrain`: `strain +=
+    /// dstrain` (a constant or controlled rate adds `gammadot dt` a step).
+    #[inline]
+    fn shear_by(&mut self, dstrain: f64) {
+        self.shear_to(self.strain() + dstrain);
     }
 
-    /// The strain path length `int |dgamma|` since the start of the drive,
-    /// for a box whose strain does not grow monotonically (an oscillation,
-    /// a controlled rate); `None` when the strain itself is monotone. The
-    /// neighbour list's rebuild criterion must use it, not the net strain:
-    /// an oscillation returns the strain to where the list was built while
-    /// the pairs have been sheared back and forth.
-    fn strain_travel(&self) -> Option<f64> {
-        None
-    }
+    /// Sets the streaming rate `gammadot` of [`Boundary::shear_rate`] (a
+    /// drive's new rate; a box without a streaming profile ignores it).
+    fn set_shear_rate(&mut self, rate: f64);
+}
 
-    /// True when the rate is a dynamical variable held at a target stress:
-    /// the integrator then measures the shear stress at the end of every
-    /// step and hands it to [`Boundary::feed_stress`].
-    fn controls_stress(&self) -> bool {
-        false
-    }
+/// What a drive may move in a box ([`Boundary::motion`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Motion {
+    /// Nothing: a box at rest (a periodic box). It follows a zero rate only.
+    Rest,
+    /// The box itself shears: its strain and its streaming rate follow a
+    /// rate, an oscillation or a rate held at a stress (Lees-Edwards, or a
+    /// user's box of that kind).
+    Shear,
+    /// Rough walls bound the flow between the planes `bottom < top`: the
+    /// top wall moves (at a rate or pulled by a force), the box does not.
+    Walls {
+        /// Height of the bottom wall's plane `y_b`.
+        bottom: f64,
+        /// Height of the top wall's plane `y_t`.
+        top: f64,
+    },
+}
 
-    /// The end of a step of `dt` whose measured shear stress was `sigma`
-    /// (`-P_xy`, kinetic and all pair parts), for a box that controls the
-    /// stress; a no-op otherwise.
-    fn feed_stress(&mut self, dt: f64, sigma: f64) {
-        let _ = (dt, sigma);
-    }
-
-    /// The Lees-Edwards box, if this is one.
-    fn lees_edwards(&self) -> Option<&LeesEdwards> {
-        None
-    }
-
-    /// The Lees-Edwards box, to change its drive (`None` for other boxes).
-    fn lees_edwards_mut(&mut self) -> Option<&mut LeesEdwards> {
-        None
-    }
-
-    /// The rough walls of this boundary, if it has any. The integrator
-    /// freezes the disks tagged as wall disks, moves them with their wall,
-    /// and hands each step's force on the walls to [`Walls::end_step`].
-    fn walls(&self) -> Option<&Walls> {
-        None
-    }
-
-    /// Mutable access to the walls, if any.
-    fn walls_mut(&mut self) -> Option<&mut Walls> {
-        None
+impl Motion {
+    /// What the box is, for messages.
+    pub fn describe(&self) -> &'static str {
+        match self {
+            Motion::Rest => "a box at rest",
+            Motion::Shear => "a sheared box (Lees-Edwards)",
+            Motion::Walls { .. } => "a box between rough walls",
+        }
     }
 }
 
@@ -233,6 +238,18 @@ pub enum BoundaryError {
         /// What is allowed.
         allowed: &'static str,
     },
+    /// A drive the box cannot follow (a wall drive on a Lees-Edwards box,
+    /// an oscillation between walls, a rate on a box at rest).
+    #[error("the drive {drive} needs {needs}; this is {boundary}")]
+    DriveNotFollowed {
+        /// The drive (`"Rate"`, `"Oscillatory"`, `"Stress"`,
+        /// `"Wall(Rate)"`, `"Wall(Force)"`).
+        drive: &'static str,
+        /// The box it needs.
+        needs: &'static str,
+        /// The box it was given ([`Motion::describe`]).
+        boundary: &'static str,
+    },
     /// A wall drive's force must be finite and its mass finite and > 0.
     #[error("wall drive {what} = {value}: force must be finite, mass finite and > 0")]
     BadWallDrive {
@@ -241,19 +258,6 @@ pub enum BoundaryError {
         /// The value given.
         value: f64,
     },
-}
-
-/// `value` of a shear drive's parameter `what`, checked finite and > 0.
-fn positive_drive(what: &'static str, value: f64) -> Result<(), BoundaryError> {
-    if value.is_finite() && value > 0.0 {
-        Ok(())
-    } else {
-        Err(BoundaryError::BadShearDrive {
-            what,
-            value,
-            allowed: "finite and > 0",
-        })
-    }
 }
 
 fn check_lengths(lx: f64, ly: f64) -> Result<(), BoundaryError> {
@@ -300,7 +304,13 @@ impl Boundary for Periodic {
     fn offset(&self) -> f64 {
         0.0
     }
-    fn advance(&mut self, _dt: f64) {}
+    fn motion(&self) -> Motion {
+        Motion::Rest
+    }
+    /// At rest: nothing moves.
+    fn shear_to(&mut self, _strain: f64) {}
+    /// At rest: no streaming profile.
+    fn set_shear_rate(&mut self, _rate: f64) {}
 }
 
 /// Lees-Edwards sliding-brick boundaries: simple shear at rate `gammadot`
@@ -313,80 +323,25 @@ impl Boundary for Periodic {
 /// ```
 /// use rheodisk_boundary::{Boundary, LeesEdwards, Vec2};
 /// let mut b = LeesEdwards::new(10.0, 10.0, 0.1).unwrap();
-/// b.advance(3.0); // strain 0.3, offset 3.0
+/// b.shear_by(0.1 * 3.0); // strain 0.3, offset 3.0
 /// // A pair straddling the top edge: j at y = 0.2 is seen from y = 9.9 through
 /// // the image above, shifted by +3.0 in x.
 /// let dr = b.min_image(Vec2::new(5.0, 9.9) - Vec2::new(2.1, 0.2));
 /// assert!((dr - Vec2::new(-0.1, -0.3)).norm() < 1e-12);
 /// ```
 ///
-/// The rate may change in time through [`LeesEdwards::set_drive`]: an
-/// oscillation `gamma(t) = gamma_0 sin(omega t)` (the strain computed from
-/// `t` directly, the streaming rate the instantaneous `gamma_0 omega
-/// cos(omega t)`), or a rate held at a target stress by the box inertia
-/// law of [`ShearDrive::Stress`]. Peculiar velocities stay continuous when
-/// the rate changes (docs/protocols.md).
+/// The box is geometry: how its strain and rate move in time (a constant
+/// rate, an oscillation, a rate held at a target stress) is the drive's
+/// ([`DriveState`], docs/protocols.md). Peculiar velocities stay continuous
+/// when the rate changes.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct LeesEdwards {
     lx: f64,
     ly: f64,
     shear_rate: f64,
     strain: f64,
     offset: f64,
-    /// How the rate evolves (a constant rate unless a protocol says so;
-    /// not written for a constant rate, so steady-shear states serialise as
-    /// they always did).
-    #[serde(default, skip_serializing_if = "ShearDrive::is_rate")]
-    drive: ShearDrive,
-    /// Strain path length `int |dgamma|` under a drive other than a
-    /// constant rate (see [`Boundary::strain_travel`]).
-    #[serde(default, skip_serializing_if = "is_zero")]
-    travel: f64,
-}
-
-fn is_zero(x: &f64) -> bool {
-    *x == 0.0
-}
-
-/// How the rate of a [`LeesEdwards`] box evolves in time.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-pub enum ShearDrive {
-    /// A constant rate: `strain += gammadot dt` every step.
-    #[default]
-    Rate,
-    /// Oscillatory strain `gamma(t) = strain0 + amplitude sin(omega t)`, `t`
-    /// the time since the drive began (`steps dt`, so that the strain is a
-    /// function of the step count alone and returns to `strain0` after every
-    /// whole cycle, to rounding).
-    Oscillatory {
-        /// Strain amplitude `gamma_0 > 0`.
-        amplitude: f64,
-        /// Angular frequency `omega > 0` (1/time).
-        omega: f64,
-        /// Strain when the oscillation began.
-        strain0: f64,
-        /// Steps since the oscillation began.
-        steps: u64,
-    },
-    /// Stress control: the rate is a dynamical variable with inertia,
-    /// `inertia dgammadot/dt = sigma0 - sigma_xy` (the box as a massive
-    /// degree of freedom: `mu A dgammadot/dt = (sigma0 - sigma_xy) A`, with
-    /// `mu` a mass per area times a length squared, units `m`), integrated
-    /// once a step with the stress measured at the step's end
-    /// (semi-implicit Euler: the next step drifts with the new rate).
-    Stress {
-        /// Target shear stress `sigma0` (units `eps / d_s^2`).
-        sigma0: f64,
-        /// Inertia `mu > 0` of the rate (units `m`; the box's moment of
-        /// inertia is `mu A`).
-        inertia: f64,
-    },
-}
-
-impl ShearDrive {
-    fn is_rate(&self) -> bool {
-        matches!(self, ShearDrive::Rate)
-    }
 }
 
 impl LeesEdwards {
@@ -412,8 +367,6 @@ impl LeesEdwards {
             shear_rate,
             strain,
             offset: 0.0,
-            drive: ShearDrive::Rate,
-            travel: 0.0,
         };
         b.offset = b.wrapped_offset();
         Ok(b)
@@ -422,58 +375,6 @@ impl LeesEdwards {
     fn wrapped_offset(&self) -> f64 {
         let s = self.strain * self.ly;
         s - self.lx * (s / self.lx + 0.5).floor()
-    }
-
-    /// The drive.
-    pub fn drive(&self) -> ShearDrive {
-        self.drive
-    }
-
-    /// A constant rate `gammadot` from now on.
-    pub fn set_rate(&mut self, gammadot: f64) -> Result<(), BoundaryError> {
-        if !gammadot.is_finite() {
-            return Err(BoundaryError::NonFiniteShearRate { value: gammadot });
-        }
-        self.shear_rate = gammadot;
-        self.drive = ShearDrive::Rate;
-        Ok(())
-    }
-
-    /// Oscillation `gamma(t) = gamma_now + amplitude sin(omega t)` from now
-    /// on (`t = 0` now): the rate jumps to `amplitude omega`.
-    pub fn oscillate(&mut self, amplitude: f64, omega: f64) -> Result<(), BoundaryError> {
-        positive_drive("amplitude", amplitude)?;
-        positive_drive("omega", omega)?;
-        self.drive = ShearDrive::Oscillatory {
-            amplitude,
-            omega,
-            strain0: self.strain,
-            steps: 0,
-        };
-        self.shear_rate = amplitude * omega;
-        Ok(())
-    }
-
-    /// Stress control at `sigma0` with rate inertia `inertia` from now on,
-    /// starting from the current rate.
-    pub fn hold_stress(&mut self, sigma0: f64, inertia: f64) -> Result<(), BoundaryError> {
-        if !sigma0.is_finite() {
-            return Err(BoundaryError::BadShearDrive {
-                what: "sigma0",
-                value: sigma0,
-                allowed: "finite",
-            });
-        }
-        positive_drive("inertia", inertia)?;
-        self.drive = ShearDrive::Stress { sigma0, inertia };
-        Ok(())
-    }
-
-    /// Strain and rate of an oscillation `steps` steps of `dt` after it began.
-    #[inline]
-    fn oscillation_at(amplitude: f64, omega: f64, strain0: f64, steps: u64, dt: f64) -> (f64, f64) {
-        let (sin, cos) = (omega * (steps as f64 * dt)).sin_cos();
-        (strain0 + amplitude * sin, amplitude * omega * cos)
     }
 }
 
@@ -497,85 +398,26 @@ impl Boundary for LeesEdwards {
     fn offset(&self) -> f64 {
         self.offset
     }
-    fn advance(&mut self, dt: f64) {
-        match &mut self.drive {
-            ShearDrive::Rate => self.strain += self.shear_rate * dt,
-            ShearDrive::Oscillatory {
-                amplitude,
-                omega,
-                strain0,
-                steps,
-            } => {
-                *steps += 1;
-                let (strain, rate) = Self::oscillation_at(*amplitude, *omega, *strain0, *steps, dt);
-                self.travel += (strain - self.strain).abs();
-                self.strain = strain;
-                self.shear_rate = rate;
-            }
-            ShearDrive::Stress { .. } => {
-                let d = self.shear_rate * dt;
-                self.travel += d.abs();
-                self.strain += d;
-            }
-        }
+    fn motion(&self) -> Motion {
+        Motion::Shear
+    }
+    fn shear_to(&mut self, strain: f64) {
+        self.strain = strain;
         self.offset = self.wrapped_offset();
     }
-    #[inline(always)]
-    fn drift_rate(&self, dt: f64) -> f64 {
-        match self.drive {
-            ShearDrive::Oscillatory {
-                amplitude,
-                omega,
-                strain0,
-                steps,
-            } => {
-                let (next, _) = Self::oscillation_at(amplitude, omega, strain0, steps + 1, dt);
-                (next - self.strain) / dt
-            }
-            _ => self.shear_rate,
-        }
+    fn shear_by(&mut self, dstrain: f64) {
+        self.strain += dstrain;
+        self.offset = self.wrapped_offset();
     }
-    fn strain_travel(&self) -> Option<f64> {
-        (!self.drive.is_rate()).then_some(self.travel)
+    fn set_shear_rate(&mut self, rate: f64) {
+        self.shear_rate = rate;
     }
-    fn controls_stress(&self) -> bool {
-        matches!(self.drive, ShearDrive::Stress { .. })
-    }
-    fn feed_stress(&mut self, dt: f64, sigma: f64) {
-        if let ShearDrive::Stress { sigma0, inertia } = self.drive {
-            self.shear_rate += dt * (sigma0 - sigma) / inertia;
-        }
-    }
-    fn lees_edwards(&self) -> Option<&LeesEdwards> {
-        Some(self)
-    }
-    fn lees_edwards_mut(&mut self) -> Option<&mut LeesEdwards> {
-        Some(self)
-    }
-}
-
-/// How the top wall of [`Walls`] moves along `x` (the bottom wall is fixed).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub enum WallDrive {
-    /// Rate control: the top wall moves at the constant velocity
-    /// `v_w = gammadot_w l_y`, with `gammadot_w` this rate (1/time).
-    Rate(f64),
-    /// Stress control: the top wall is a rigid body of mass `mass` pulled
-    /// along `x` by the constant force `force` (`F0 = sigma0 L_x`); its
-    /// velocity follows `mass dv_w/dt = F0 + F_x`, with `F_x` the force the
-    /// mobile disks exert on it.
-    Force {
-        /// Applied force `F0` (units `eps / d_s`).
-        force: f64,
-        /// Mass of the wall (units `m`).
-        mass: f64,
-    },
 }
 
 /// Rough walls: periodic in `x`, bounded in `y` by two rigid walls made of
-/// frozen disks (marked in [`Walls`]' particles by a wall tag, see the
-/// integrator), the bottom one fixed and the top one driven by a
-/// [`WallDrive`].
+/// frozen disks (marked in the particles by a wall tag, see the
+/// integrator), the bottom one fixed and the top one moved by a
+/// [`WallDrive`] (the walls' motion is the drive's, [`DriveState`]).
 ///
 /// Velocities are lab-frame velocities: there is no streaming profile
 /// (`shear_rate() = 0`). The box is `[0, L_x) x [0, L_y)`, where `L_y`
@@ -585,90 +427,48 @@ pub enum WallDrive {
 /// `y_t` are the heights at which the walls were cut from the packing
 /// (the bottom wall's disks have centres below `y_b`, the top wall's above
 /// `y_t`); `l_y = y_t - y_b` is the distance between the walls, the height
-/// the mobile disks flow in, and `gammadot_w = v_w / l_y`.
+/// the mobile disks flow in, and `gammadot_w = v_w / l_y`. The strain is
+/// the wall strain, the top wall's displacement over `l_y`, which the drive
+/// sets ([`Boundary::shear_to`]); the images are never shifted.
 ///
 /// ```
-/// use rheodisk_boundary::{Boundary, WallDrive, Walls};
-/// let mut w = Walls::new(20.0, 40.0, 3.0, 33.0, WallDrive::Rate(1e-3)).unwrap();
+/// use rheodisk_boundary::{Boundary, Drive, DriveState, WallDrive, Walls};
+/// let mut w = Walls::new(20.0, 40.0, 3.0, 33.0).unwrap();
 /// assert_eq!(w.l_y(), 30.0);
-/// assert!((w.top_velocity() - 0.03).abs() < 1e-15); // v_w = gammadot_w l_y
-/// w.advance(10.0);
+/// let mut drive = DriveState::default();
+/// drive.set(Drive::Wall(WallDrive::Rate(1e-3)), &mut w).unwrap();
+/// let walls = drive.walls(&w).unwrap();
+/// assert!((walls.top_velocity() - 0.03).abs() < 1e-15); // v_w = gammadot_w l_y
+/// drive.advance(&mut w, 10.0);
 /// assert!((w.strain() - 1e-2).abs() < 1e-15); // the top wall moved by 0.3
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Walls {
     lx: f64,
     ly: f64,
     bottom: f64,
     top: f64,
-    drive: WallDrive,
-    velocity: f64,
-    displacement: f64,
-    force: [Vec2; 2],
+    /// The wall strain (the top wall's displacement over `l_y`).
+    #[serde(default)]
+    strain: f64,
 }
 
 impl Walls {
     /// Walls in a box of lengths `lx`, `ly` (gap included), with planes at
-    /// `bottom < top`, the top wall at rest (stress control) or at its
-    /// imposed velocity (rate control).
-    pub fn new(
-        lx: f64,
-        ly: f64,
-        bottom: f64,
-        top: f64,
-        drive: WallDrive,
-    ) -> Result<Self, BoundaryError> {
+    /// `bottom < top`, at zero wall strain.
+    pub fn new(lx: f64, ly: f64, bottom: f64, top: f64) -> Result<Self, BoundaryError> {
         check_lengths(lx, ly)?;
         if !(bottom.is_finite() && top.is_finite() && 0.0 <= bottom && bottom < top && top < ly) {
             return Err(BoundaryError::BadWalls { bottom, top, ly });
         }
-        let mut w = Self {
+        Ok(Self {
             lx,
             ly,
             bottom,
             top,
-            drive,
-            velocity: 0.0,
-            displacement: 0.0,
-            force: [Vec2::zeros(); 2],
-        };
-        w.set_drive(drive)?;
-        Ok(w)
-    }
-
-    /// Changes the drive (a new stage of a protocol). Rate control sets the
-    /// top wall's velocity at once; stress control starts from the wall's
-    /// current velocity.
-    pub fn set_drive(&mut self, drive: WallDrive) -> Result<(), BoundaryError> {
-        match drive {
-            WallDrive::Rate(rate) => {
-                if !rate.is_finite() {
-                    return Err(BoundaryError::NonFiniteShearRate { value: rate });
-                }
-                self.velocity = rate * self.l_y();
-            }
-            WallDrive::Force { force, mass } => {
-                if !force.is_finite() {
-                    return Err(BoundaryError::BadWallDrive {
-                        what: "force",
-                        value: force,
-                    });
-                }
-                if !(mass.is_finite() && mass > 0.0) {
-                    return Err(BoundaryError::BadWallDrive {
-                        what: "mass",
-                        value: mass,
-                    });
-                }
-            }
-        }
-        self.drive = drive;
-        Ok(())
-    }
-
-    /// The drive.
-    pub fn drive(&self) -> WallDrive {
-        self.drive
+            strain: 0.0,
+        })
     }
 
     /// Height of the bottom wall's plane.
@@ -684,47 +484,6 @@ impl Walls {
     /// Distance between the walls' planes, `l_y = y_t - y_b`.
     pub fn l_y(&self) -> f64 {
         self.top - self.bottom
-    }
-
-    /// Velocity of the top wall along `x`, `v_w`.
-    pub fn top_velocity(&self) -> f64 {
-        self.velocity
-    }
-
-    /// Velocity of wall `w` (0 bottom, 1 top).
-    pub fn velocity(&self, w: usize) -> Vec2 {
-        if w == 1 {
-            Vec2::new(self.velocity, 0.0)
-        } else {
-            Vec2::zeros()
-        }
-    }
-
-    /// The wall strain rate `gammadot_w = v_w / l_y`.
-    pub fn wall_rate(&self) -> f64 {
-        self.velocity / self.l_y()
-    }
-
-    /// Displacement of the top wall along `x` since the start.
-    pub fn displacement(&self) -> f64 {
-        self.displacement
-    }
-
-    /// Force of the mobile disks on the bottom and the top wall at the end
-    /// of the last step.
-    pub fn force(&self) -> [Vec2; 2] {
-        self.force
-    }
-
-    /// The end of a step of `dt` in which the mobile disks exerted `force`
-    /// on the walls (bottom, top): records it and, under stress control,
-    /// advances the top wall's velocity, `v_w += dt (F0 + F_x) / mass`
-    /// (semi-implicit Euler: the next step's drift uses the new velocity).
-    pub fn end_step(&mut self, dt: f64, force: [Vec2; 2]) {
-        self.force = force;
-        if let WallDrive::Force { force: f0, mass } = self.drive {
-            self.velocity += dt * (f0 + force[1].x) / mass;
-        }
     }
 }
 
@@ -743,21 +502,23 @@ impl Boundary for Walls {
     }
     /// The wall strain: the top wall's displacement over `l_y`.
     fn strain(&self) -> f64 {
-        self.displacement / self.l_y()
+        self.strain
     }
     #[inline(always)]
     fn offset(&self) -> f64 {
         0.0
     }
-    fn advance(&mut self, dt: f64) {
-        self.displacement += self.velocity * dt;
+    fn motion(&self) -> Motion {
+        Motion::Walls {
+            bottom: self.bottom,
+            top: self.top,
+        }
     }
-    fn walls(&self) -> Option<&Walls> {
-        Some(self)
+    fn shear_to(&mut self, strain: f64) {
+        self.strain = strain;
     }
-    fn walls_mut(&mut self) -> Option<&mut Walls> {
-        Some(self)
-    }
+    /// Between walls: no streaming profile.
+    fn set_shear_rate(&mut self, _rate: f64) {}
 }
 
 #[cfg(test)]
@@ -795,7 +556,7 @@ mod tests {
         let mut wrapped = 0;
         let mut last = b.offset();
         for _ in 0..1000 {
-            b.advance(0.01);
+            b.shear_by(1.0 * 0.01);
             assert!((-2.0..2.0).contains(&b.offset()), "offset {}", b.offset());
             if b.offset() < last {
                 wrapped += 1;
@@ -810,7 +571,7 @@ mod tests {
     #[test]
     fn wrap_keeps_image_separations() {
         let mut b = LeesEdwards::new(5.0, 7.0, 0.3).unwrap();
-        b.advance(2.0);
+        b.shear_by(0.3 * 2.0);
         let a = Vec2::new(1.0, 6.5);
         let outside = Vec2::new(4.7, 7.4); // above the box
         let mut inside = outside;

@@ -70,6 +70,7 @@ fn state<B>(particles: Particles, boundary: B) -> State<B> {
         particles,
         force: Vec::new(),
         boundary,
+        drive: Default::default(),
         step: 0,
         time: 0.0,
         ledger: None,

@@ -21,7 +21,7 @@ pub use ledger::{ClosedBalance, LedgerSample};
 pub use profile::{Profile, ProfileFrame, SlabEstimate, SlabValues};
 pub use sample::{Sample, Thermo, WallSample};
 
-use rheodisk_boundary::Walls;
+use rheodisk_boundary::WallState;
 use rheodisk_integrate::{EnergyLedger, PairSums, PairVisitor, Particles};
 
 /// What an observer sees at the end of an observed step.
@@ -43,7 +43,7 @@ pub struct Snapshot<'a> {
     pub flow_range: (f64, f64),
     /// The rough walls, their drive, velocity and the force on them (`None`
     /// in a periodic or Lees-Edwards box).
-    pub walls: Option<Walls>,
+    pub walls: Option<WallState>,
     /// The disks (peculiar velocities; lab-frame between walls, where the
     /// streaming rate is zero). [`Particles::wall`] tags the wall disks.
     pub particles: &'a Particles,

@@ -53,7 +53,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
     /// The box's strain and strain travel now.
     fn strain_mark(&self) -> (f64, f64) {
         let b = &self.state.boundary;
-        (b.strain(), b.strain_travel().unwrap_or(0.0))
+        (b.strain(), self.state.drive.travel().unwrap_or(0.0))
     }
 
     /// The strains the list's rebuild and refresh criteria compare with the
@@ -66,7 +66,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
     /// bound.
     pub(super) fn list_strains(&self) -> (f64, f64) {
         let b = &self.state.boundary;
-        match b.strain_travel() {
+        match self.state.drive.travel() {
             None => (b.strain(), b.strain()),
             Some(t) => {
                 let k = 1.0 + self.nlist.skin() / self.nlist.list_range();
@@ -129,7 +129,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         }
         self.scratch
             .resize(&p.mass, &p.wall, self.scheme == Scheme::ImplicitDamping);
-        self.index_walls();
+        self.bodies.index(&self.state.particles.wall);
         self.rebuild()
     }
 }

@@ -7,15 +7,18 @@ use crate::stripes::Stripes;
 use crate::team::Team;
 use crate::thermostat::{Thermostat, ThermostatPair, ThermostatSetup};
 use crate::{IntegrateError, PairDamping, Particles};
-use rheodisk_boundary::{Boundary, Vec2};
+use rheodisk_boundary::{Boundary, Drive, DriveState, Motion, Vec2};
 use rheodisk_neighbour::NeighbourList;
 use rheodisk_potential::PairPotential;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
+mod bodies;
 mod list;
 mod solve;
 mod step;
+
+use bodies::WallBodies;
 
 /// How the damping force enters the velocity Verlet step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -67,6 +70,10 @@ pub struct State<B> {
     pub force: Vec<Vec2>,
     /// The box with its accumulated strain.
     pub boundary: B,
+    /// The drive's evolving state: how the box (or the top wall) moves in
+    /// time (not written for the box's constant rate).
+    #[serde(default, skip_serializing_if = "DriveState::is_constant_rate")]
+    pub drive: DriveState,
     /// Steps done.
     pub step: u64,
     /// Time simulated.
@@ -143,7 +150,7 @@ pub struct Integrator<P, D, B> {
     moved_since_refresh: f64,
     /// The step of the last list build.
     step_at_build: u64,
-    /// The box's strain and strain travel ([`Boundary::strain_travel`]) at
+    /// The box's strain and strain travel ([`DriveState::travel`]) at
     /// the last list build and at the last refresh of its active pairs: under
     /// a drive whose strain is not monotone the list criteria measure the
     /// strain since then by the travel ([`Integrator::list_strains`]).
@@ -174,9 +181,8 @@ pub struct Integrator<P, D, B> {
     /// (one pass over the disks less a step, the same bits). Never true
     /// between calls, so the state the caller sees is always whole.
     pending_kick: bool,
-    /// Between rough walls: the indices of the bottom and the top wall's
-    /// disks (in the current order; empty without walls).
-    wall_disks: [Vec<u32>; 2],
+    /// Between rough walls: the walls' disks.
+    bodies: WallBodies,
     /// The thermostat acting after each step (`None`: athermal).
     thermostat: Option<Arc<dyn Thermostat>>,
     /// The interacting pairs handed to a pairwise thermostat (scratch).
@@ -222,27 +228,25 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         if p.correction.len() != n {
             p.correction = vec![Vec2::zeros(); n];
         }
-        let walls = state.boundary.walls().copied();
+        state.drive.check(&state.boundary)?;
+        let walls = matches!(state.boundary.motion(), Motion::Walls { .. });
         let tagged = p.wall.iter().any(|&w| w != crate::MOBILE);
-        match walls {
-            None if tagged => {
-                return Err(IntegrateError::BadState {
-                    what: "wall disks in a box without walls",
-                });
-            }
-            Some(_) if p.wall.len() != n => {
-                return Err(IntegrateError::BadState {
-                    what: "a box with walls needs a wall tag for every disk",
-                });
-            }
-            Some(_) if scheme == Scheme::PairwiseSplit => {
-                return Err(IntegrateError::BadSetting {
-                    name: "integrator.scheme",
-                    value: f64::NAN,
-                    allowed: "ImplicitDamping or VelocityVerlet between walls (the pairwise split's damping impulses do not enter the force on the walls)",
-                });
-            }
-            _ => {}
+        if walls && p.wall.len() != n {
+            return Err(IntegrateError::BadState {
+                what: "a box with walls needs a wall tag for every disk",
+            });
+        }
+        if !walls && tagged {
+            return Err(IntegrateError::BadState {
+                what: "wall disks in a box without walls",
+            });
+        }
+        if walls && scheme == Scheme::PairwiseSplit {
+            return Err(IntegrateError::BadSetting {
+                name: "integrator.scheme",
+                value: f64::NAN,
+                allowed: "ImplicitDamping or VelocityVerlet between walls (the pairwise split's damping impulses do not enter the force on the walls)",
+            });
         }
         let mut me = Self {
             potential,
@@ -267,19 +271,15 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
             step_limit,
             arch: pulp::Arch::new(),
             pending_kick: false,
-            wall_disks: [Vec::new(), Vec::new()],
+            bodies: WallBodies::default(),
             thermostat: None,
             thermostat_pairs: Vec::new(),
         };
-        me.index_walls();
-        if let Some(w) = walls {
-            let p = &mut me.state.particles;
-            for (side, disks) in me.wall_disks.iter().enumerate() {
-                for &i in disks {
-                    p.vel[i as usize] = w.velocity(side);
-                    p.correction[i as usize] = Vec2::zeros();
-                }
-            }
+        me.bodies.index(&me.state.particles.wall);
+        if walls {
+            let drive = &me.state.drive;
+            me.bodies
+                .start(&mut me.state.particles, |side| drive.wall_velocity(side));
         }
         let p = &me.state.particles;
         me.scratch
@@ -350,7 +350,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         if let Some(t) = &thermostat {
             let p = &self.state.particles;
             t.check(&ThermostatSetup {
-                walls: self.state.boundary.walls().is_some(),
+                walls: matches!(self.state.boundary.motion(), Motion::Walls { .. }),
                 min_range: self.potential.range(p.min_diameter()),
             })?;
         }
@@ -420,10 +420,9 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         self.state
     }
 
-    /// The rough walls of the box, to change their drive between steps
-    /// (`None` without walls).
-    pub fn walls_mut(&mut self) -> Option<&mut rheodisk_boundary::Walls> {
-        self.state.boundary.walls_mut()
+    /// The rough walls at this instant (`None` without walls).
+    pub fn walls(&self) -> Option<rheodisk_boundary::WallState> {
+        self.state.drive.walls(&self.state.boundary)
     }
 
     /// Timestep.
@@ -514,7 +513,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         observe: bool,
         defer: bool,
     ) -> Result<(), IntegrateError> {
-        if self.state.boundary.controls_stress() || self.state.ledger.is_some() {
+        if self.state.drive.needs_stress() || self.state.ledger.is_some() {
             // The controlled rate needs the stress of every step, the
             // ledger its power and dissipation.
             self.step_with_light_sums(team, observe)
@@ -548,24 +547,30 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         -(kinetic + w) / self.state.boundary.area()
     }
 
-    /// Changes the drive of a Lees-Edwards box (`f` gets the box; nothing
-    /// happens for other boxes) and then rebuilds the neighbour list, whose
-    /// strain bookkeeping depends on the drive, and the stored forces, whose
-    /// damping part depends on the rate. Returns whether the box is
-    /// Lees-Edwards.
-    pub fn change_shear_drive(
-        &mut self,
-        f: impl FnOnce(
-            &mut rheodisk_boundary::LeesEdwards,
-        ) -> Result<(), rheodisk_boundary::BoundaryError>,
-    ) -> Result<bool, IntegrateError> {
-        let Some(b) = self.state.boundary.lees_edwards_mut() else {
+    /// Follows `drive` from the next step on ([`DriveState::set`]), on any
+    /// box that can follow it: a drive the box cannot follow (a wall drive
+    /// on a Lees-Edwards box) is refused by name. The drive it follows
+    /// already ([`DriveState::follows`]) changes nothing, so that a stage
+    /// resumed from a checkpoint goes on where it stopped; returns whether
+    /// the drive changed. A new law for the box rebuilds the neighbour list,
+    /// whose strain bookkeeping depends on the law, and the stored forces,
+    /// whose damping part depends on the rate; a new wall drive moves the
+    /// top wall's disks from the next step on.
+    pub fn set_drive(&mut self, drive: Drive) -> Result<bool, IntegrateError> {
+        if self.state.drive.follows(&drive, &self.state.boundary) {
             return Ok(false);
-        };
-        f(b)?;
-        self.rebuild()?;
-        self.evaluate::<true>();
+        }
+        self.state.drive.set(drive, &mut self.state.boundary)?;
+        if !matches!(drive, Drive::Wall(_)) {
+            self.rebuild()?;
+            self.evaluate::<true>();
+        }
         Ok(true)
+    }
+
+    /// The drive's state.
+    pub fn drive(&self) -> &DriveState {
+        &self.state.drive
     }
 }
 
@@ -622,6 +627,7 @@ mod tests {
             particles,
             force: Vec::new(),
             boundary: LeesEdwards::new(l, l, 1e-2).unwrap(),
+            drive: DriveState::default(),
             step: 1,
             time: 0.0,
             ledger: None,

@@ -9,7 +9,7 @@ use crate::stripes::{COLOURS, Stripes};
 use crate::team::{Handout, Team, Window};
 use crate::thermostat::ThermostatStep;
 use crate::{IntegrateError, PairDamping};
-use rheodisk_boundary::{Boundary, Vec2};
+use rheodisk_boundary::{Boundary, Feedback, Vec2};
 use rheodisk_potential::PairPotential;
 
 impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
@@ -68,7 +68,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
     /// pair virial, which the ledger counts as heat.
     pub(super) fn ledger_power_at(&self, sums: &PairSums) -> [f64; 2] {
         let b = &self.state.boundary;
-        let power_in = match b.walls() {
+        let power_in = match self.state.drive.walls(b) {
             Some(w) => {
                 let [fb, ft] = w.force();
                 -(fb.dot(&w.velocity(0)) + ft.dot(&w.velocity(1)))
@@ -85,7 +85,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
     /// One step that needs the light sums of every step (the energy
     /// ledger, or a stress-controlled box): the step (observing when
     /// `observe`), then the ledger's trapezoid and the stress fed to the
-    /// box. The velocities end whole (no deferred half-kick): the kinetic
+    /// drive. The velocities end whole (no deferred half-kick): the kinetic
     /// stress needs them.
     pub(super) fn step_with_light_sums(
         &mut self,
@@ -104,7 +104,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
                 l.add_step(dt, power, heat);
             }
         }
-        if self.state.boundary.controls_stress() {
+        if self.state.drive.needs_stress() {
             // The stress of the step, the thermostat's pair virial included:
             // the full sums' bits, from the light ones.
             let mut sums = self.ledger_sums;
@@ -112,7 +112,8 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
                 sums.virial_dissipative[2] += self.thermostat_virial_xy;
             }
             let sigma = self.stress_of(&sums);
-            self.state.boundary.feed_stress(dt, sigma);
+            let s = &mut self.state;
+            s.drive.feed(&mut s.boundary, dt, Feedback::Stress(sigma));
         }
         Ok(())
     }
@@ -134,14 +135,14 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         let h = 0.5 * dt;
         // The rate of the drift: the box's strain increment over the step
         // (the constant rate under steady shear).
-        let rate = self.state.boundary.drift_rate(dt);
+        let rate = self.state.drive.drift_rate(&self.state.boundary, dt);
         let implicit = self.scheme == Scheme::ImplicitDamping;
         // First half-kick, drift and wrap, in peculiar velocities: the
         // lab-frame velocity is constant during the drift, so the peculiar
         // velocity changes by -gammadot (dy) x_hat as y moves by dy = c_y dt.
         self.move_walls_with_their_drive();
         let mut after = self.state.boundary;
-        after.advance(dt);
+        self.state.drive.advance(&mut after, dt);
         let pending = std::mem::take(&mut self.pending_kick);
         let drift = self.kick_drift(team, &after, rate, implicit, pending);
         self.state.boundary = after;
@@ -186,7 +187,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
                     residual: solved.residual2.sqrt(),
                 });
             }
-            if LEDGER && !OBSERVE && !self.state.boundary.controls_stress() {
+            if LEDGER && !OBSERVE && !self.state.drive.needs_stress() {
                 let [xy, power] = self.ledger_damping(team);
                 self.ledger_sums = sums;
                 self.ledger_sums.virial_dissipative[2] = xy;
@@ -195,7 +196,7 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
             // Observing, or controlling the stress (which needs the bits
             // of the full sums): the damped pairs' sums at the solved
             // velocities.
-            if OBSERVE || (LEDGER && self.state.boundary.controls_stress()) {
+            if OBSERVE || (LEDGER && self.state.drive.needs_stress()) {
                 let mut sums = sums;
                 let p = &self.state.particles;
                 sums.virial_dissipative = [0.0; 3];
@@ -256,57 +257,28 @@ impl<P: PairPotential, D: PairDamping, B: Boundary> Integrator<P, D, B> {
         }
     }
 
-    /// Indexes the wall disks by their tags (after construction and each
-    /// re-sort).
-    pub(super) fn index_walls(&mut self) {
-        let wall = &self.state.particles.wall;
-        for (side, tag) in [crate::BOTTOM_WALL, crate::TOP_WALL]
-            .into_iter()
-            .enumerate()
-        {
-            let disks = &mut self.wall_disks[side];
-            disks.clear();
-            disks.extend(
-                wall.iter()
-                    .enumerate()
-                    .filter(|&(_, &w)| w == tag)
-                    .map(|(i, _)| i as u32),
-            );
-        }
-    }
-
     /// Gives the top wall's disks the wall's velocity (the drive may have
     /// changed it): they drift with it, rigidly, in the kick-drift pass,
     /// where their zero inverse mass leaves the force out.
     fn move_walls_with_their_drive(&mut self) {
-        let Some(w) = self.state.boundary.walls() else {
+        if self.state.drive.walls(&self.state.boundary).is_none() {
             return;
-        };
-        let v = w.velocity(1);
-        let vel = &mut self.state.particles.vel;
-        for &i in &self.wall_disks[1] {
-            vel[i as usize] = v;
         }
+        let v = self.state.drive.top_wall_velocity();
+        self.bodies.move_top(&mut self.state.particles.vel, v);
     }
 
     /// The end of a step between walls: the force of the mobile disks on
-    /// each wall (the sum of `state.force` over its disks: the forces
-    /// between two disks of one wall are not in the list) goes to the walls,
-    /// which advance their drive ([`rheodisk_boundary::Walls::end_step`]).
+    /// each wall goes to the drive ([`Feedback::Walls`]), which records it
+    /// and advances a wall pulled by a force; the top wall's disks take the
+    /// new velocity.
     fn end_wall_step(&mut self, dt: f64) {
-        if self.wall_disks[0].is_empty() && self.wall_disks[1].is_empty() {
+        if self.bodies.is_empty() {
             return;
         }
-        let force = &self.state.force;
-        let total = |disks: &[u32]| {
-            disks
-                .iter()
-                .fold(Vec2::zeros(), |f, &i| f + force[i as usize])
-        };
-        let f = [total(&self.wall_disks[0]), total(&self.wall_disks[1])];
-        if let Some(w) = self.state.boundary.walls_mut() {
-            w.end_step(dt, f);
-        }
+        let f = self.bodies.forces(&self.state.force);
+        let s = &mut self.state;
+        s.drive.feed(&mut s.boundary, dt, Feedback::Walls(f));
         self.move_walls_with_their_drive();
     }
 

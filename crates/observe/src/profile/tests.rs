@@ -1,6 +1,6 @@
 use super::*;
 use crate::Sample;
-use rheodisk_boundary::{Boundary, LeesEdwards, Vec2, WallDrive, Walls};
+use rheodisk_boundary::{Boundary, Drive, DriveState, LeesEdwards, Vec2, WallDrive, WallState, Walls};
 use rheodisk_integrate::forces::{pair_forces, visit_pairs};
 use rheodisk_integrate::{
     BOTTOM_WALL, FullRangeDamping, MOBILE, PairForce, PairSums, PairVisitor, Particles, TOP_WALL,
@@ -39,7 +39,7 @@ fn snapshot<'a>(
     pairs: &'a dyn PairVisitor,
     box_lengths: (f64, f64),
     shear_rate: f64,
-    walls: Option<Walls>,
+    walls: Option<WallState>,
 ) -> Snapshot<'a> {
     let flow_range = walls.map_or((0.0, box_lengths.1), |w| (w.bottom(), w.top()));
     Snapshot {
@@ -288,7 +288,11 @@ fn slab_stresses_average_to_the_global_stress_under_lees_edwards() {
 fn slab_stresses_average_to_the_global_stress_between_walls() {
     let mut rng = Rng(23);
     let (lx, ly) = (9.0, 14.0);
-    let walls = Walls::new(lx, ly, 2.0, 10.0, WallDrive::Rate(0.01)).unwrap();
+    let mut walls_box = Walls::new(lx, ly, 2.0, 10.0).unwrap();
+    let walls = DriveState::new(Drive::Wall(WallDrive::Rate(0.01)), &mut walls_box)
+        .unwrap()
+        .walls(&walls_box)
+        .unwrap();
     let mut p = random_disks(&mut rng, 45, lx, (2.0, 10.0));
     p.wall = vec![MOBILE; p.len()];
     // Four disks per wall, 2.25 apart: wall disks never interact with each
@@ -307,16 +311,16 @@ fn slab_stresses_average_to_the_global_stress_between_walls() {
     let potential = HarmonicAttractive::new(0.05).unwrap();
     let damping = FullRangeDamping { b: 0.7 };
     let mut list = NeighbourList::new(potential.range(1.4), 0.3).unwrap();
-    list.build(&p.pos, &p.diameter, &walls, |d| potential.range(d))
+    list.build(&p.pos, &p.diameter, &walls_box, |d| potential.range(d))
         .unwrap();
     let mut force = vec![Vec2::zeros(); p.len()];
-    let sums = pair_forces(&p, &list, &potential, &damping, &walls, &mut force);
+    let sums = pair_forces(&p, &list, &potential, &damping, &walls_box, &mut force);
     let pairs = ListPairs {
         particles: &p,
         list: &list,
         potential,
         damping,
-        boundary: walls,
+        boundary: walls_box,
     };
     let (mut wall_wall, mut wall_mobile) = (0, 0);
     pairs.for_each_pair(&mut |f| match (p.is_mobile(f.i), p.is_mobile(f.j)) {
@@ -421,7 +425,11 @@ fn a_band_at_rest_on_the_bottom_wall_is_measured_within_a_slab() {
     // Walls at y = 1 and 21, top wall at v_w = 20 g: the disks below y = 6
     // are at rest, those above shear at g' = v_w / 15.
     let g = 0.01;
-    let walls = Walls::new(10.0, 25.0, 1.0, 21.0, WallDrive::Rate(g)).unwrap();
+    let mut walls_box = Walls::new(10.0, 25.0, 1.0, 21.0).unwrap();
+    let walls = DriveState::new(Drive::Wall(WallDrive::Rate(g)), &mut walls_box)
+        .unwrap()
+        .walls(&walls_box)
+        .unwrap();
     let pos = two_rows_per_slab(10.0, 1.0, 20, 10);
     let n = pos.len();
     let mut p = Particles::at_rest(pos, vec![1.0; n]);
