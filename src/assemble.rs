@@ -98,13 +98,8 @@ impl RunConfig {
             fire::minimise(&mut particles, &Periodic::new(lx, h)?, potential, params)?;
         }
         let gap = self.max_range() + self.integrator.skin + 1.0;
-        let (particles, walls) = crate::walls::cut_channel(
-            particles,
-            (lx, h),
-            thickness,
-            self.max_range(),
-            gap,
-        )?;
+        let (particles, walls) =
+            crate::walls::cut_channel(particles, (lx, h), thickness, self.max_range(), gap)?;
         let first = self.schedule()[0].drive;
         let drive = self.wall_drive(first, walls.lx(), &particles);
         let mut particles = particles;

@@ -241,10 +241,12 @@ impl Simulation {
     pub fn run_for_strain(&mut self, strain: f64) -> Result<(), Error> {
         let rate = self.drive_rate().abs();
         if !(strain.is_finite() && strain > 0.0) {
-            return Err(
-                crate::config::ConfigError::out_of_range("strain", strain, "finite and > 0")
-                    .into(),
-            );
+            return Err(crate::config::ConfigError::out_of_range(
+                "strain",
+                strain,
+                "finite and > 0",
+            )
+            .into());
         }
         if !(rate.is_finite() && rate > 0.0) {
             return Err(crate::config::ConfigError::out_of_range(

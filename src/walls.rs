@@ -76,8 +76,7 @@ mod tests {
     fn the_cut_tags_by_height_and_rejects_thin_walls() {
         let pos: Vec<Vec2> = (0..20).map(|k| Vec2::new(0.5, 0.5 + k as f64)).collect();
         let p = Particles::at_rest(pos, vec![1.0; 20]);
-        let (p, w) =
-            cut_channel(p.clone(), (3.0, 20.0), 2.0, 1.1, 3.0).unwrap();
+        let (p, w) = cut_channel(p.clone(), (3.0, 20.0), 2.0, 1.1, 3.0).unwrap();
         let tags: Vec<u8> = p.wall.clone();
         assert_eq!(&tags[..2], &[BOTTOM_WALL; 2]);
         assert_eq!(&tags[18..], &[TOP_WALL; 2]);

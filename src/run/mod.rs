@@ -22,8 +22,8 @@ use rheodisk_observe::Sample;
 use std::path::{Path, PathBuf};
 
 mod runner;
-pub use runner::{BATCH_ATOM_STEPS, Run};
 use runner::Resumed;
+pub use runner::{BATCH_ATOM_STEPS, Run};
 
 /// File names inside a run folder.
 pub const CONFIG_FILE: &str = "config.ron";

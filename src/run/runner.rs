@@ -756,7 +756,11 @@ fn apply_drive(config: &RunConfig, sim: &mut Simulation, drive: Drive) -> Result
 /// The Lees-Edwards form of [`apply_drive`]: a constant rate, an
 /// oscillation from the current strain, or the stress-controlled rate with
 /// the run's `box_inertia`.
-fn apply_shear_drive(config: &RunConfig, sim: &Simulation, drive: Drive) -> rheodisk_boundary::Drive {
+fn apply_shear_drive(
+    config: &RunConfig,
+    sim: &Simulation,
+    drive: Drive,
+) -> rheodisk_boundary::Drive {
     match drive {
         Drive::Rate(r) => rheodisk_boundary::Drive::Rate(r),
         Drive::Oscillatory { amplitude, omega } => {

@@ -696,8 +696,7 @@ mod tests {
         assert!(d.set(Drive::Rate(0.0), &mut p).is_ok());
         assert!(d.set(Drive::Rate(1e-3), &mut p).is_err());
         // A law read back that the box cannot follow.
-        let osc: DriveState =
-            serde_json::from_str(r#"{"law":{"Wall":{"Rate":0.001}}}"#).unwrap();
+        let osc: DriveState = serde_json::from_str(r#"{"law":{"Wall":{"Rate":0.001}}}"#).unwrap();
         assert!(osc.check(&le).is_err() && osc.check(&w).is_ok());
     }
 

@@ -1,6 +1,8 @@
 use super::*;
 use crate::Sample;
-use rheodisk_boundary::{Boundary, Drive, DriveState, LeesEdwards, Vec2, WallDrive, WallState, Walls};
+use rheodisk_boundary::{
+    Boundary, Drive, DriveState, LeesEdwards, Vec2, WallDrive, WallState, Walls,
+};
 use rheodisk_integrate::forces::{pair_forces, visit_pairs};
 use rheodisk_integrate::{
     BOTTOM_WALL, FullRangeDamping, MOBILE, PairForce, PairSums, PairVisitor, Particles, TOP_WALL,
