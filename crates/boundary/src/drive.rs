@@ -444,7 +444,7 @@ impl DriveState {
                 b.set_shear_rate(rate);
                 self.law = Law::Rate;
             }
-            (Drive::Rate(rate), Motion::Rest) if rate == 0.0 => {
+            (Drive::Rate(0.0), Motion::Rest) => {
                 self.law = Law::Rate;
             }
             (Drive::Rate(_), Motion::Rest) => {
