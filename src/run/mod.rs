@@ -43,7 +43,7 @@ pub const OSCILLATION_FILE: &str = "oscillation.csv";
 /// sample (`strain,time,t_kin,t_conf`).
 pub const TEMPERATURE_FILE: &str = "temperature.csv";
 
-pub use crate::checkpoint::{Checkpoint, PERFORMANCE_FIELDS, state_checksum};
+pub use crate::checkpoint::{Checkpoint, PERFORMANCE_FIELDS, migrate_state, state_checksum};
 use crate::checkpoint::{
     read_checkpoint, verify_checkpoint, verify_checkpoint_allowing, verify_state,
 };
