@@ -85,6 +85,9 @@ pub enum CampaignError {
         /// Cause.
         source: std::io::Error,
     },
+    /// A table could not be read or written.
+    #[error(transparent)]
+    Table(#[from] rheodisk_table::TableError),
     /// A file's content is not what it should be.
     #[error("{path}: {message}")]
     Format {

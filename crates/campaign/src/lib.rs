@@ -13,6 +13,10 @@
 //! - [`protocol`]: rheometer protocols as grids (amplitude and frequency
 //!   sweeps, creep series with recovery, stress sweeps up and down,
 //!   start-ups); [`protocol_table`]: their table.
+//!
+//! The tables' rows, columns and CSV are the crate `rheodisk-table`
+//! (re-exported in [`table`] and [`protocol_table`]); what this crate adds
+//! is the rows of a finished run.
 //! - [`presets`]: the campaigns shipped with the program.
 //!
 //! ```
@@ -45,6 +49,7 @@ pub use error::CampaignError;
 pub use plan::{Chain, Plan, PlannedPoint, StatePoint};
 pub use protocol::{Direction, Protocol, ProtocolGrid, ProtocolPoint, Stresses};
 pub use protocol_table::ProtocolRow;
+pub use rheodisk_table::TableError;
 pub use spec::{Campaign, Grid, StrainTier};
 pub use sweep::{Monitor, Start, SweepReport};
 pub use table::TableRow;

@@ -236,9 +236,9 @@ pub fn collect_all(
             message: e.to_string(),
         })?;
         if p.protocol.is_some() {
-            protocol_rows.extend(ProtocolRow::rows(p, &s));
+            protocol_rows.extend(protocol_table::rows(p, &s));
         } else {
-            rows.push(TableRow::new(p, &s));
+            rows.push(table::row(p, &s));
         }
     }
     table::write(&dir.join(TABLE_FILE), &rows)?;

@@ -6,7 +6,7 @@ use rheo_models::flow::{decreasing_branches, yield_stress_estimate};
 use rheo_models::lsq::FitResult;
 use rheo_models::models::{Bagnold, Fluidity, HerschelBulkley};
 use rheo_models::{FlowFitOptions, FlowPoint};
-use rheodisk_campaign::TableRow;
+use rheodisk_table::TableRow;
 use serde::Serialize;
 use std::collections::BTreeMap;
 

@@ -47,7 +47,7 @@ use analysis::{Curves, LowRate, low_rate};
 use figures::Figure;
 use figures::flow::{fig1a, fig1b, fig3_fixed};
 use figures::scaling::{fig2, fig3c, fig4a, fig4b};
-use rheodisk_campaign::TableRow;
+use rheodisk_table::TableRow;
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
 
@@ -412,4 +412,4 @@ pub fn num(x: f64) -> String {
 }
 
 /// Reads a campaign table (re-exported for the command line).
-pub use rheodisk_campaign::table::read as read_table;
+pub use rheodisk_table::table::read as read_table;

@@ -17,7 +17,7 @@ use crate::figures::label_num;
 use crate::plot::{self, Line, LineKind, Plot, Series, Stroke};
 use crate::runs::Csv;
 use crate::{Drawn, FigureError, Report, Skipped};
-use rheodisk_campaign::ProtocolRow;
+use rheodisk_table::ProtocolRow;
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
 
@@ -292,9 +292,9 @@ pub fn draw_rheometer_figures(
     if rows.iter().any(|r| r.protocol == "stress_sweep") {
         let table = workspace
             .and_then(Path::parent)
-            .map(|d| d.join(rheodisk_campaign::table::TABLE_FILE))
+            .map(|d| d.join(rheodisk_table::table::TABLE_FILE))
             .filter(|p| p.exists())
-            .and_then(|p| rheodisk_campaign::table::read(&p).ok())
+            .and_then(|p| rheodisk_table::table::read(&p).ok())
             .unwrap_or_default();
         figures.push((
             SWEEP_FIGURE,

@@ -6,7 +6,7 @@ use crate::figures::label_num;
 use crate::num;
 use crate::plot::{Line, LineKind, Plot, Series, Stroke};
 use crate::rheometer::{PanelFigure, same, sig, sweeps, timeseries};
-use rheodisk_campaign::ProtocolRow;
+use rheodisk_table::ProtocolRow;
 use serde_json::json;
 use std::f64::consts::TAU;
 use std::path::Path;

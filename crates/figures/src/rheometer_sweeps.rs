@@ -6,7 +6,7 @@
 use crate::figures::label_num;
 use crate::plot::{Line, LineKind, Plot, Series, Stroke};
 use crate::rheometer::{PanelFigure, same};
-use rheodisk_campaign::{ProtocolRow, TableRow};
+use rheodisk_table::{ProtocolRow, TableRow};
 use serde_json::json;
 
 /// Stem of the stress-sweep figure (drawn only when the table has stress

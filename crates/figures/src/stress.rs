@@ -18,7 +18,7 @@
 use crate::plot::{self, Line, Plot, Series, Stroke};
 use crate::runs::{Run, Stage, TimeSeries};
 use crate::{Drawn, FigureError, Report, num};
-use rheodisk_campaign::TableRow;
+use rheodisk_table::TableRow;
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
 

@@ -18,8 +18,9 @@
 
 mod common;
 use common::Noise;
-use rheodisk_campaign::{StatePoint, TableRow};
+use rheodisk_campaign::StatePoint;
 use rheodisk_figures::analyse;
+use rheodisk_table::TableRow;
 use serde_json::Value;
 
 const PHI_J: f64 = 0.843;

@@ -18,8 +18,9 @@ mod common;
 use common::Noise;
 use rheo_models::curve::CurveModel;
 use rheo_models::models::Fluidity;
-use rheodisk_campaign::{StatePoint, TableRow, table};
+use rheodisk_campaign::StatePoint;
 use rheodisk_figures::{FIGURES, FITS_FILE, draw_figures};
+use rheodisk_table::{TableRow, table};
 use std::path::{Path, PathBuf};
 
 const PHI_J: f64 = 0.843;

@@ -7,9 +7,9 @@
 //! redraws its PNG with matplotlib (skipped with a message when python3
 //! cannot import matplotlib; `PYTHON` names another interpreter).
 
-use rheodisk_campaign::table;
 use rheodisk_figures::axes::parse_label;
 use rheodisk_figures::{FIGURES, FigureOptions, draw_figures_with};
+use rheodisk_table::table;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::process::Command;

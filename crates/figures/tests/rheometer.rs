@@ -4,9 +4,9 @@
 //! start-up figures hold the points' time series, and every script redraws
 //! its figure with matplotlib. A table without protocol rows draws nothing.
 
-use rheodisk_campaign::protocol_table::{self, PROTOCOL_TABLE_FILE, ProtocolRow};
 use rheodisk_campaign::{Campaign, Plan, sweep};
 use rheodisk_figures::rheometer::{FIGURES, RHEOMETER_FILE, draw_rheometer_figures};
+use rheodisk_table::protocol_table::{self, PROTOCOL_TABLE_FILE, ProtocolRow};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
@@ -366,7 +366,7 @@ fn the_stress_sweep_figure_holds_the_table_and_the_flow_curve() {
         assert_eq!(series(name).len(), 2);
     }
     // The flow curve: the steady-shear table's (sigma, gammadot).
-    let table = rheodisk_campaign::table::read(&dir.join("table.csv")).unwrap();
+    let table = rheodisk_table::table::read(&dir.join("table.csv")).unwrap();
     assert_eq!(table.len(), 2);
     let curve: Vec<(f64, f64)> = table.iter().map(|r| (r.sigma, r.gammadot)).collect();
     let mut drawn_curve: Vec<(f64, f64)> = drawn

@@ -398,7 +398,7 @@ fn stress_run(root: &Path, name: &str, sigma0: f64, runaway: bool, summary: bool
     dir
 }
 
-fn fixture_rows() -> Vec<rheodisk_campaign::TableRow> {
+fn fixture_rows() -> Vec<rheodisk_table::TableRow> {
     read_table(&Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fixture_table.csv")).unwrap()
 }
 
