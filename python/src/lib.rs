@@ -544,13 +544,13 @@ fn sweep(
 }
 
 /// The campaign table at `table` (a `table.csv` or its folder).
-fn read_rows(table: &std::path::Path) -> PyResult<Vec<rheodisk_campaign::TableRow>> {
+fn read_rows(table: &std::path::Path) -> PyResult<Vec<rheodisk_table::TableRow>> {
     let path = if table.is_dir() {
-        table.join(rheodisk_campaign::table::TABLE_FILE)
+        table.join(rheodisk_table::TABLE_FILE)
     } else {
         table.to_owned()
     };
-    rheodisk_campaign::table::read(&path).map_err(|e| ConfigError::new_err(e.to_string()))
+    rheodisk_table::table::read(&path).map_err(|e| ConfigError::new_err(e.to_string()))
 }
 
 /// The fits and the validation table of a campaign table, as `rheodisk
