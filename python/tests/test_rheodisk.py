@@ -163,7 +163,7 @@ def test_bad_values_name_the_field_the_value_and_what_is_allowed(tmp_path):
     with pytest.raises(rheodisk.ConfigError):
         sim.run(strain=-1.0)
     with pytest.raises(rheodisk.ConfigError):
-        sim.run()
+        sim.run(strain=1.0, steps=5)
     program = os.environ.get("RHEODISK_BIN")
     if program:
         # The program says the same.
@@ -430,7 +430,7 @@ def test_a_simulation_with_stages_and_a_trajectory_writes_the_files_of_run_file(
         b = (tmp_path / "file" / name).read_bytes()
         assert a == b, name
     assert ours["sigma"] == theirs["sigma"]
-    assert [s["drive"] for s in ours["stages"]] == [s["drive"] for s in theirs["stages"]]
+    assert [s["kind"] for s in ours["stages"]] == [s["kind"] for s in theirs["stages"]] == ["rate", "oscillatory"]
     df = sim.timeseries()
     assert list(np.unique(np.asarray(df["stage"]))) == [0, 1]
     with pytest.raises(rheodisk.ConfigError, match="stages"):
@@ -444,10 +444,16 @@ def test_a_trajectory_without_a_folder_is_refused_naming_the_field():
 
 
 def test_a_simulation_starts_from_a_trajectory_frame_as_rheodisk_run_does(tmp_path):
-    prep = short_config(n=120, run={"strain": 0.3, "trajectory": {"every": 0.1, "format": "Gsd", "contacts": False}})
+    prep = rheodisk.make_config(
+        {
+            "system": {"n": 120},
+            "run": {"strain": 0.3, "transient": 0.1, "blocks": 4,
+                    "trajectory": {"every": 0.1, "format": "Gsd", "contacts": False}},
+        }
+    )
     rheodisk.run_file(prep, tmp_path / "prep")
     start = {"start": str(tmp_path / "prep" / "trajectory.gsd"), "start_frame": 1}
-    cfg = short_config(**start)
+    cfg = rheodisk.make_config(dict(SHORT, **start))
     sim = rheodisk.Simulation(cfg, out=tmp_path / "sim", progress=False)
     sim.run()
     assert len(sim.positions) == 120, "the disks of the file, not a fresh packing of the run file's n"
