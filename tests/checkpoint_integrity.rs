@@ -3,7 +3,7 @@
 //! what differs, and takes an edited performance field (threads); the work
 //! counters of a resumed run cover the whole run.
 
-mod common;
+use crate::common;
 
 use common::TempDir;
 use rheodisk::RunConfig;

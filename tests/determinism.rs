@@ -9,7 +9,7 @@
 //! first sample past half the strain (the file then holds exactly the first
 //! half), the first run goes on to the end, and the second folder is resumed.
 
-mod common;
+use crate::common;
 
 use common::TempDir;
 use rheodisk::config::{DampingSpec, IntegratorSpec, RunSpec, SystemSpec};

@@ -33,7 +33,7 @@
 //! All variants at one rate start from one pre-sheared steady state, built
 //! once (with the default scheme) and shared through a `OnceLock`.
 //!
-//! Measured (N = 400, seed 3; `cargo test --test energy_balance -- --nocapture`
+//! Measured (N = 400, seed 3; `cargo test -p rheodisk --test main -- energy_balance:: --nocapture`
 //! prints this table; errors are the block errors of `closed`, below 5e-5
 //! where shown as 0.0000):
 //!

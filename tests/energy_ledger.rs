@@ -14,7 +14,7 @@
 //! - A ledger run stopped and resumed gives the time series of the run that
 //!   never stopped, ledger columns included.
 
-mod common;
+use crate::common;
 
 use common::TempDir;
 use rheodisk::config::{BoundarySpec, Drive, IntegratorSpec, RunSpec, Stage, SystemSpec};

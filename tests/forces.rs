@@ -4,7 +4,7 @@
 //! sheared box; (c) total peculiar momentum conserved in an unthermostatted
 //! sheared run; (d) the integrator's vectorised kernel equals the plain loop.
 
-mod common;
+use crate::common;
 
 use common::{random_disks, random_velocities, rng};
 use rand::RngExt;

@@ -6,7 +6,7 @@
 //! all-pairs and the cell path of the builder, disks on the box edges, too
 //! small boxes, and the rebuild criterion of a running sheared integrator.
 
-mod common;
+use crate::common;
 
 use std::collections::BTreeSet;
 

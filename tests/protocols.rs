@@ -5,7 +5,7 @@
 //! stress-controlled rate against a rate-controlled point and below yield,
 //! the start-up against steady shear, and the run file's errors.
 
-mod common;
+use crate::common;
 
 use common::{Lattice, TempDir, random_disks, random_velocities, rng};
 use rheodisk::config::{Drive, RunSpec, Stage, SystemSpec};

@@ -8,7 +8,7 @@
 //! `v = c + gammadot y x_hat`, and sums `W_ab = sum_pairs r_ij,a F_ij,b`.
 //! It shares nothing with the engine but the particle arrays.
 
-mod common;
+use crate::common;
 
 use common::{Lattice, ich_pair, random_disks, random_velocities, rng};
 use proptest::prelude::*;

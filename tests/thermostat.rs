@@ -5,7 +5,7 @@
 //! temperatures go to `temperature.csv` and `summary.json`; a run without a
 //! thermostat writes neither, nor a `thermostat` field in its `config.ron`.
 
-mod common;
+use crate::common;
 
 use common::TempDir;
 use rheodisk::config::{DampingSpec, IntegratorSpec, RunSpec, SystemSpec};

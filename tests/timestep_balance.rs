@@ -7,7 +7,7 @@
 //! (plus, at small dt and the slowest rates, the solve tolerance's share);
 //! it is what keeps slow campaign tiers at dt = 0.2 (docs/timestep.md).
 //!
-//! `cargo test --release --test timestep_balance -- --ignored --nocapture`
+//! `cargo test --release -p rheodisk --test main -- timestep_balance:: --ignored --nocapture`
 //! prints the table of docs/timestep.md (several state points, dt 0.05 to
 //! 0.4); the test that always runs checks the state point where the gap is
 //! largest.

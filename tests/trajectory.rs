@@ -4,7 +4,7 @@
 //! started from a frame continues the other run's trajectory, and a run
 //! started from the LAMMPS golden data file reproduces LAMMPS's forces.
 
-mod common;
+use crate::common;
 
 use common::{TempDir, rel};
 use rheodisk::RunConfig;

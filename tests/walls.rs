@@ -13,7 +13,7 @@
 //! - A two-stage protocol checkpointed inside its second stage and resumed
 //!   gives the bits of the run that never stopped.
 
-mod common;
+use crate::common;
 
 use common::TempDir;
 use rheodisk::RunConfig;
