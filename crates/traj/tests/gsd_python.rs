@@ -2,7 +2,7 @@
 //! package reads a file written here (and `freud`, when installed, builds
 //! its box from it). Skipped when `python3 -c "import gsd.hoomd"` fails.
 
-mod common;
+use crate::common;
 
 use common::sample_frame;
 use rheodisk_traj::{Frame, GsdWriter};

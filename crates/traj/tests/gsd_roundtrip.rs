@@ -1,6 +1,6 @@
 //! GSD: exact write/read round trips, appending, torn frames, bad files.
 
-mod common;
+use crate::common;
 
 use common::sample_frame;
 use rheodisk_traj::{Frame, GsdReader, GsdWriter, TrajError};

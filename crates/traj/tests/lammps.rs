@@ -1,6 +1,6 @@
 //! LAMMPS data files: the golden fixture, exact round trips, typed errors.
 
-mod common;
+use crate::common;
 
 use common::sample_frame;
 use rheodisk_traj::{

@@ -1,6 +1,6 @@
 //! Extended XYZ: exact round trips, appending after a torn tail, errors.
 
-mod common;
+use crate::common;
 
 use common::sample_frame;
 use rheodisk_traj::{Frame, TrajError, XyzWriter, parse_xyz, read_xyz};
