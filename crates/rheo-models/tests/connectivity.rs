@@ -2,7 +2,7 @@
 //! weak-attraction curves that follow `z_0 - z = gammadot c_a / u` and then
 //! level off, plus a strong-attraction curve that follows another law.
 
-mod common;
+use crate::common;
 
 use common::Normal;
 use rheo_models::connectivity::{

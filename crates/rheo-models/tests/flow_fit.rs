@@ -2,7 +2,7 @@
 //! defaults both callers use, fixed parameters, flags (chi2_r, at bound),
 //! AIC/BIC by name, and the JSON that records it all.
 
-mod common;
+use crate::common;
 
 use common::Normal;
 use rheo_models::curve::{CurveData, CurveModel, FitOptions, ResidualKind, fit_curve, log_grid};

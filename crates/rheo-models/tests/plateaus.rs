@@ -4,7 +4,7 @@
 //! restart leaves, a saddle with the restarts off) or `MaxIterations` when
 //! the budget is too small.
 
-mod common;
+use crate::common;
 
 use common::Normal;
 use faer::Mat;

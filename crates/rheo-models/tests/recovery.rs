@@ -2,7 +2,7 @@
 //! noise, within the standard errors it reports; and over many seeds the
 //! true value lies inside one standard error about 68 % of the time.
 
-mod common;
+use crate::common;
 
 use common::Normal;
 use rheo_models::curve::{CurveData, CurveModel, FitOptions, ResidualKind, fit_curve, log_grid};

@@ -1,7 +1,7 @@
 //! Scaling-law fits with the `phi_J` bounds, the collapse coordinates, and
 //! the flow-curve helpers (yield stress, decreasing branch, minimum).
 
-mod common;
+use crate::common;
 
 use common::Normal;
 use rheo_models::curve::{CurveData, CurveModel, FitOptions, ResidualKind, fit_curve, log_grid};
