@@ -16,7 +16,7 @@
 //!
 //! Noise: 2 % on `sigma` (its error), 0.005 on `z` (its error).
 
-mod common;
+use crate::common;
 use common::Noise;
 use rheodisk_campaign::{StatePoint, TableRow};
 use rheodisk_figures::analyse;

@@ -4,7 +4,7 @@
 //!
 //! `tests/data/fixture_table.csv` is made by [`fixture_rows`] below from the
 //! formulas of the models plus seeded noise (regenerate it with
-//! `cargo test -p rheodisk-figures --test figures -- --ignored regenerate_fixture`):
+//! `cargo test -p rheodisk-figures --test main -- --ignored figures::regenerate_fixture`):
 //! repulsive yield stress `A (phi - phi_J)` with `A = 0.4`, `phi_J = 0.843`;
 //! `z_0 = 4 + 3.5 (phi - phi_J)^(1/2)` above jamming and `4 - 3 (phi_J - phi)^(1/2)`
 //! below, plus `0.3 + 0.1 log10(u / 2e-5)` for `u > 0`; attractive yield stress
@@ -14,7 +14,7 @@
 //! gammadot c_a / u` with `c_a = 2e-3` (`z_0 - 20 gammadot` for `u = 0`);
 //! 3 % Gaussian noise on `sigma` (and as its error), 0.005 on `z`.
 
-mod common;
+use crate::common;
 use common::Noise;
 use rheo_models::curve::CurveModel;
 use rheo_models::models::Fluidity;
