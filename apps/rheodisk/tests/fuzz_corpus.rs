@@ -8,10 +8,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
 
 // The harness reads the fit inputs with the program's own functions, as
-// `crate::fit`.
-#[allow(dead_code)]
-#[path = "../src/fit.rs"]
-mod fit;
+// `crate::fit` (declared in main.rs).
 #[path = "../../../fuzz/src/harness.rs"]
 mod harness;
 
