@@ -16,7 +16,7 @@
 //! that state (read in the layout of now) and time series, and in the state
 //! of a run started now.
 
-mod common;
+use crate::common;
 
 use common::TempDir;
 use rheodisk::RunConfig;

@@ -4,7 +4,7 @@
 //! limit refuses an unstable dt from the builder with the run file's
 //! message.
 
-mod common;
+use crate::common;
 
 use common::TempDir;
 use rheodisk::config::{BoundarySpec, Drive, RunSpec, Stage, SystemSpec};
