@@ -65,6 +65,21 @@ pub struct RunConfig {
     pub program_version: Option<String>,
 }
 
+impl RunConfig {
+    /// This run lengthened to the total strain `strain`: `run.strain`
+    /// becomes `strain` and the extension is recorded in `history`.
+    pub fn extended(&self, strain: f64) -> RunConfig {
+        let mut config = self.clone();
+        config.run.strain = strain;
+        config.history.push(Extension {
+            strain: self.run.strain,
+            to_strain: strain,
+            program_version: crate::VERSION.to_owned(),
+        });
+        config
+    }
+}
+
 /// One extension of a run to a longer strain.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

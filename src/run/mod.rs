@@ -258,15 +258,11 @@ pub fn extend(
         )
         .into());
     }
-    let mut config = cp.config.clone();
-    if !repeated {
-        config.run.strain = strain;
-        config.history.push(crate::config::Extension {
-            strain: before,
-            to_strain: strain,
-            program_version: crate::VERSION.to_owned(),
-        });
-    }
+    let config = if repeated {
+        cp.config.clone()
+    } else {
+        cp.config.extended(strain)
+    };
     config.validate()?;
     // The checkpoint first, then config.ron (a kill between the two is
     // mended by extending again).

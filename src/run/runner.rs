@@ -518,13 +518,7 @@ impl Run {
         if strain == before {
             return Ok(());
         }
-        let mut config = self.config.clone();
-        config.run.strain = strain;
-        config.history.push(crate::config::Extension {
-            strain: before,
-            to_strain: strain,
-            program_version: crate::VERSION.to_owned(),
-        });
+        let config = self.config.extended(strain);
         config.validate()?;
         if let Some(dir) = &self.dir {
             write_atomic(&dir.join(CONFIG_FILE), config.to_ron().as_bytes())?;
