@@ -66,6 +66,16 @@ pub struct Checkpoint {
     pub checksum: Option<String>,
 }
 
+impl Checkpoint {
+    /// The checkpoint as a run writes it: its JSON text with the checksum of
+    /// the whole text ([`Checkpoint::checksum`]).
+    pub fn to_json(&self) -> String {
+        let mut cp = self.clone();
+        cp.checksum = unsealed();
+        seal(serde_json::to_string(&cp).expect("a checkpoint serialises"))
+    }
+}
+
 /// FNV-1a, 64 bit: the checksum of checkpoints and of the files a resume
 /// continues, computed as they grow.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

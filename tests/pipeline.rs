@@ -227,3 +227,38 @@ fn a_user_observer_writes_its_file_and_resumes_with_the_run() {
         .collect();
     assert!(speeds.iter().all(|&v| v > 0.0 && v < 1.0), "{speeds:?}");
 }
+
+#[path = "../examples/user_thermostat.rs"]
+mod user_thermostat;
+
+#[test]
+fn a_user_thermostat_through_the_builder_holds_its_temperature() {
+    // The damping alone keeps this flow near T_kin ~ 1e-7 (at gammadot
+    // 1e-3); the user's rescaling holds it at each target within 2 %.
+    for target in [1e-4, 1e-3] {
+        let t = user_thermostat::held_temperature(target, 3000).unwrap();
+        assert!(
+            (t / target - 1.0).abs() < 0.02,
+            "T = {target:e}: <T_kin> = {t:e}"
+        );
+    }
+}
+
+#[path = "../examples/user_drive.rs"]
+mod user_drive;
+
+#[test]
+fn a_user_drive_ramps_the_box_through_its_rates() {
+    let steps = user_drive::ramp(1e-2, 1e-4, 3, 0.2).unwrap();
+    let rates: Vec<f64> = steps.iter().map(|s| s.rate).collect();
+    assert!((rates[1] - 1e-3).abs() < 1e-15 && (rates[2] - 1e-4).abs() < 1e-16);
+    for s in &steps {
+        // The box runs at the ramp's rate and gains rate * steps * dt of
+        // strain (0.2 in whole steps of rate dt).
+        assert_eq!(s.box_rate.to_bits(), s.rate.to_bits(), "{s:?}");
+        assert!((s.strain - 0.2).abs() < 1e-9, "{s:?}");
+    }
+    // The stress follows the rate down the ramp.
+    let (hi, lo) = (steps[0].sigma, steps[2].sigma);
+    assert!(hi > lo && lo > 0.0, "{steps:?}");
+}

@@ -267,11 +267,7 @@ pub fn extend(
     // The checkpoint first, then config.ron (a kill between the two is
     // mended by extending again).
     cp.config = config.clone();
-    cp.checksum = crate::checkpoint::unsealed();
-    write_atomic(
-        &path,
-        crate::checkpoint::seal(serde_json::to_string(&cp).expect("serialises")).as_bytes(),
-    )?;
+    write_atomic(&path, cp.to_json().as_bytes())?;
     let mut written = config;
     if let Ok(text) = read(&dir.join(CONFIG_FILE))
         && let Ok(old) = RunConfig::from_ron(&text)

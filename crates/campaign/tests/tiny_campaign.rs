@@ -160,11 +160,7 @@ fn a_point_killed_mid_run_resumes_to_the_same_numbers() {
         serde_json::from_str(&std::fs::read_to_string(scratch.join("checkpoint.json")).unwrap())
             .unwrap();
     cp.config = victim.config.clone();
-    std::fs::write(
-        vdir.join("checkpoint.json"),
-        serde_json::to_string(&cp).unwrap(),
-    )
-    .unwrap();
+    std::fs::write(vdir.join("checkpoint.json"), cp.to_json()).unwrap();
     let rec = Recorder::default();
     sweep::sweep(&plan, &killed, 1, &rec).unwrap();
     let starts = rec.starts.lock().unwrap().clone();
