@@ -21,6 +21,9 @@ use crate::config::RunConfig;
 use rheodisk_observe::Sample;
 use std::path::{Path, PathBuf};
 
+mod clock;
+mod drive;
+mod files;
 mod runner;
 use runner::Resumed;
 pub use runner::{BATCH_ATOM_STEPS, Run};

@@ -15,18 +15,22 @@ use super::{
     RunOutcome, SUMMARY_FILE, TEMPERATURE_FILE, TIMESERIES_FILE, write_atomic,
 };
 use crate::checkpoint::{Checkpoint, Fnv, state_checksum};
-use crate::config::{BoundarySpec, ConfigError, Drive, RunConfig};
+use crate::config::{BoundarySpec, ConfigError, RunConfig};
 use crate::protocol::Segment;
 use crate::records::Records;
 use crate::summary::{Summary, stage_summaries};
 use crate::trajectory::{StartFrom, TrajectoryFile};
 use crate::{Error, Simulation};
-use rheodisk_boundary::{Motion, WallState};
+use rheodisk_boundary::WallState;
 use rheodisk_integrate::{Particles, StepInfo};
-use rheodisk_observe::{Observer, Profile, ProfileFrame, Sample, Snapshot, Trigger};
+use rheodisk_observe::{Observer, Profile, Sample, Snapshot, Trigger};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+use super::clock::Clock;
+use super::drive::apply_drive;
+use super::files::{append, check_profiles, open_profiles};
 
 /// Atom-steps of one batch of a run (about 0.4 s on one core at the default
 /// scheme): a run checks whether to stop between batches.
@@ -87,67 +91,15 @@ struct TrajectoryOutput {
     contacts: bool,
 }
 
-/// The steps that organise a run, derived once from its configuration.
-#[derive(Debug, Clone, Copy)]
-struct Clock {
-    /// Steps of the whole schedule.
-    total: u64,
-    /// Steps between samples.
-    per_sample: u64,
-    /// Steps between time-resolved profile frames.
-    frame_steps: u64,
-    /// Steps between checkpoints.
-    checkpoint_steps: u64,
-    /// Steps of one batch (whole samples, about [`BATCH_ATOM_STEPS`]).
-    batch_steps: u64,
-    /// First step of the steady-state window.
-    window_start: u64,
-    /// Strain of the whole schedule at the run's rate.
-    total_strain: f64,
-}
-
-impl Clock {
-    fn of(config: &RunConfig, schedule: &[Segment], n: usize) -> Self {
-        let total = config.schedule_steps();
-        let per_sample = config.steps_per_sample();
-        let samples_per_checkpoint =
-            ((config.run.checkpoint_every / config.run.sample_every).round() as u64).max(1);
-        let frame_samples = config
-            .run
-            .profile_every
-            .unwrap_or(0.25 * config.run.checkpoint_every)
-            .max(config.run.sample_every)
-            / config.run.sample_every;
-        let dt = config.integrator.dt;
-        // The first step of the steady-state window: after the transient, or
-        // the last stage's second half.
-        let window_start = if config.stages.is_empty() {
-            (config.run.transient / (config.shear_rate * dt)).round() as u64
-        } else {
-            schedule.last().map_or(0, |s| s.half())
-        };
-        Clock {
-            total,
-            per_sample,
-            frame_steps: per_sample * (frame_samples.round() as u64).max(1),
-            checkpoint_steps: per_sample * samples_per_checkpoint,
-            batch_steps: per_sample
-                * (BATCH_ATOM_STEPS / (per_sample as f64 * n as f64))
-                    .floor()
-                    .max(1.0) as u64,
-            window_start,
-            total_strain: total as f64 * config.shear_rate * dt,
-        }
-    }
-}
-
 /// A run of one run file: its simulation, its stages and its outputs.
 ///
 /// ```no_run
 /// use rheodisk::{RunConfig, run::Run};
-/// let config = RunConfig::from_ron("(stages: [(drive: Rate(1e-3), strain: Some(1.0)), \
-///     (drive: Rate(1e-4), strain: Some(0.5))])").unwrap();
-/// let mut run = Run::start(&config, Some(std::path::Path::new("runs/two-rates"))).unwrap();
+/// // Steady shear, then oscillatory shear of amplitude 0.01 and period 100.
+/// let config = RunConfig::from_ron("(shear_rate: 1e-3, stages: [\
+///     (drive: Rate(1e-3), strain: Some(1.0)),\
+///     (drive: Oscillatory(amplitude: 0.01, omega: 0.0628), time: Some(200.0))])").unwrap();
+/// let mut run = Run::start(&config, Some(std::path::Path::new("runs/shear-then-oscillate"))).unwrap();
 /// let outcome = run.run_to_end(&mut |_| {}, &mut || false).unwrap();
 /// println!("sigma = {}", outcome.summary.sigma.mean);
 /// ```
@@ -852,121 +804,6 @@ fn prepare(config: &RunConfig, dir: Option<&Path>) -> Result<RunConfig, Error> {
         write_atomic(&dir.join(CONFIG_FILE), resolved.to_ron().as_bytes())?;
     }
     Ok(resolved)
-}
-
-/// Sets the drive of the box to `drive` (a stage's; a no-op when it has it
-/// already, so that a resumed stage goes on where it stopped).
-fn apply_drive(config: &RunConfig, sim: &mut Simulation, drive: Drive) -> Result<(), Error> {
-    let dynamics = sim.dynamics();
-    let typed = match dynamics.motion() {
-        Motion::Shear => apply_shear_drive(config, sim, drive),
-        Motion::Walls { .. } => rheodisk_boundary::Drive::Wall(config.wall_drive(
-            drive,
-            dynamics.snapshot().box_lengths.0,
-            dynamics.particles(),
-        )),
-        Motion::Rest => return Ok(()),
-    };
-    sim.dynamics_mut().set_drive(typed)?;
-    Ok(())
-}
-
-/// The Lees-Edwards form of [`apply_drive`]: a constant rate, an
-/// oscillation from the current strain, or the stress-controlled rate with
-/// the run's `box_inertia`.
-fn apply_shear_drive(
-    config: &RunConfig,
-    sim: &Simulation,
-    drive: Drive,
-) -> rheodisk_boundary::Drive {
-    match drive {
-        Drive::Rate(r) => rheodisk_boundary::Drive::Rate(r),
-        Drive::Oscillatory { amplitude, omega } => {
-            rheodisk_boundary::Drive::Oscillatory { amplitude, omega }
-        }
-        // A fresh packing held at a stress from the first step starts at
-        // rest (a creep from a quiescent state); otherwise the rate goes on
-        // from the box's.
-        Drive::Stress(sigma0) => rheodisk_boundary::Drive::Stress {
-            sigma0,
-            inertia: config.box_inertia.unwrap_or(f64::NAN),
-            from_rest: sim.dynamics().steps() == 0 && config.start.is_none(),
-        },
-    }
-}
-
-/// Checks that the first `len` bytes of `profiles.csv` are the ones a
-/// checkpoint wrote (their checksum `fnv`; its length alone for a checkpoint
-/// written before it was kept), without changing the file; returns their
-/// checksum.
-fn check_profiles(path: &Path, len: u64, fnv: Option<&str>) -> Result<Fnv, Error> {
-    let refuse = |what: String| Error::Format {
-        path: path.to_owned(),
-        message: format!(
-            "{what}: it is not the file the checkpoint continues (restore it, or start the run again)"
-        ),
-    };
-    let bytes = std::fs::read(path).map_err(|source| Error::Io {
-        path: path.to_owned(),
-        source,
-    })?;
-    if (bytes.len() as u64) < len {
-        return Err(refuse(format!(
-            "holds {} bytes, the checkpoint wrote {len}",
-            bytes.len()
-        )));
-    }
-    let hash = Fnv::of(&bytes[..len as usize]);
-    match fnv {
-        Some(expected) if hash.hex() != expected => Err(refuse(format!(
-            "its first {len} bytes differ from those the checkpoint wrote"
-        ))),
-        _ => Ok(hash),
-    }
-}
-
-/// Opens `profiles.csv` for appending: a fresh file with its header, or the
-/// file of a resumed run (checked by [`check_profiles`], its checksum
-/// `checked`) cut back to its length at the checkpoint; returns the length
-/// and the checksum so far.
-fn open_profiles(
-    path: &Path,
-    resumed_bytes: Option<u64>,
-    checked: Option<Fnv>,
-) -> Result<(u64, Fnv), Error> {
-    let io = |source| Error::Io {
-        path: path.to_owned(),
-        source,
-    };
-    match (resumed_bytes, checked) {
-        (Some(len), Some(hash)) if len > 0 => {
-            let f = std::fs::OpenOptions::new()
-                .write(true)
-                .open(path)
-                .map_err(io)?;
-            f.set_len(len).map_err(io)?;
-            Ok((len, hash))
-        }
-        _ => {
-            let header = format!("{}\n", ProfileFrame::CSV_HEADER);
-            std::fs::write(path, &header).map_err(io)?;
-            Ok((header.len() as u64, Fnv::of(header.as_bytes())))
-        }
-    }
-}
-
-fn append(path: &Path, text: &str) -> Result<(), Error> {
-    use std::io::Write;
-    let io = |source| Error::Io {
-        path: path.to_owned(),
-        source,
-    };
-    let mut f = std::fs::OpenOptions::new()
-        .append(true)
-        .open(path)
-        .map_err(io)?;
-    f.write_all(text.as_bytes()).map_err(io)?;
-    f.sync_data().map_err(io)
 }
 
 /// Checks that every mobile disk is still between the walls' outer faces
