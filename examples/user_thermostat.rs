@@ -10,8 +10,11 @@
 //! T_kin - 1))`, with `T_kin = sum m c^2 / (2 N)` of the step, so that the
 //! kinetic temperature relaxes to `T` with the time constant `tau`. It is
 //! deterministic, acts on no pair (`pairwise` false) and takes no random
-//! numbers. A sheared packing that the damping keeps nearly athermal is
-//! held at `T` by it.
+//! numbers. With `tau = dt` it puts the kinetic temperature back at `T`
+//! after every step; with a longer `tau` the damping's losses hold it below
+//! `T`, at `T / (1 + f tau / dt)` for a loss `f` of the kinetic energy a
+//! step. A sheared packing that the damping keeps nearly athermal is held
+//! at `T` by it.
 
 use rheodisk::integrate::IntegrateError;
 use rheodisk::integrate::thermostat::{Thermostat, ThermostatSetup, ThermostatStep};
@@ -71,18 +74,18 @@ impl Thermostat for Rescale {
     }
 }
 
-/// 400 disks at phi 0.8 sheared at 1e-3 for `steps` steps, held at
-/// `temperature` by [`Rescale`]: the mean kinetic temperature of the
-/// samples of the second half.
-pub fn held_temperature(temperature: f64, steps: u64) -> Result<f64, Error> {
+/// 400 disks at phi 0.8 sheared at 1e-3 for `steps` steps of dt 0.1,
+/// held at `temperature` by [`Rescale`] with coupling time `tau` (`None`:
+/// no thermostat): the mean kinetic temperature of the samples of the
+/// second half.
+pub fn held_temperature(temperature: f64, tau: Option<f64>, steps: u64) -> Result<f64, Error> {
+    let thermostat =
+        tau.map(|tau| -> Arc<dyn Thermostat> { Arc::new(Rescale { temperature, tau }) });
     let mut sim = Simulation::builder()
         .packing(Packing::bidisperse(400, 1.4).phi(0.8).seed(3))
         .shear_rate(1e-3)
         .dt(0.1)
-        .thermostat(Some(Arc::new(Rescale {
-            temperature,
-            tau: 5.0,
-        })))
+        .thermostat(thermostat)
         .sample_every_steps(50)
         .build()?;
     let mut t = Vec::new();
@@ -98,8 +101,10 @@ pub fn held_temperature(temperature: f64, steps: u64) -> Result<f64, Error> {
 #[allow(dead_code)]
 fn main() -> Result<(), Error> {
     for temperature in [1e-4, 1e-3] {
-        let t = held_temperature(temperature, 4000)?;
-        println!("T = {temperature:e}: <T_kin> = {t:.4e}");
+        for tau in [0.1, 5.0] {
+            let t = held_temperature(temperature, Some(tau), 4000)?;
+            println!("T = {temperature:e}, tau = {tau}: <T_kin> = {t:.4e}");
+        }
     }
     Ok(())
 }

@@ -233,13 +233,23 @@ mod user_thermostat;
 
 #[test]
 fn a_user_thermostat_through_the_builder_holds_its_temperature() {
-    // The damping alone keeps this flow near T_kin ~ 1e-7 (at gammadot
-    // 1e-3); the user's rescaling holds it at each target within 2 %.
+    // The damping alone keeps this flow far below either target; the
+    // user's rescaling with tau = dt holds the kinetic temperature (N - 1
+    // degrees of freedom, the rescaling's N: 0.25 % apart) at each within
+    // 1 %, and a weaker coupling holds it below, as its balance with the
+    // damping's losses says.
+    let athermal = user_thermostat::held_temperature(1e-4, None, 3000).unwrap();
     for target in [1e-4, 1e-3] {
-        let t = user_thermostat::held_temperature(target, 3000).unwrap();
+        assert!(athermal < 0.1 * target, "athermal T_kin = {athermal:e}");
+        let t = user_thermostat::held_temperature(target, Some(0.1), 3000).unwrap();
         assert!(
-            (t / target - 1.0).abs() < 0.02,
+            (t / target - 1.0).abs() < 0.01,
             "T = {target:e}: <T_kin> = {t:e}"
+        );
+        let weak = user_thermostat::held_temperature(target, Some(5.0), 3000).unwrap();
+        assert!(
+            weak < t && weak > 0.5 * target,
+            "tau 5: {weak:e}, tau dt: {t:e}"
         );
     }
 }
