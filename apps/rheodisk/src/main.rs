@@ -41,7 +41,7 @@ enum Command {
         #[arg(long, conflicts_with_all = ["file", "out"])]
         resume: Option<PathBuf>,
         /// With --resume: extend the run (finished or not) to this total strain.
-        #[arg(long, requires = "resume", allow_negative_numbers = true)]
+        #[arg(long, allow_negative_numbers = true)]
         strain: Option<f64>,
         /// Print the resolved configuration and exit.
         #[arg(long)]
@@ -116,6 +116,12 @@ fn run_command(command: Command) -> Result<()> {
                 };
                 report(&outcome);
                 return Ok(());
+            }
+            if let Some(s) = strain {
+                // Before any work: a new run's length is its run file's.
+                bail!(
+                    "--strain {s}: extends a run with --resume DIR (a new run's length is run.strain in its run file)"
+                );
             }
             let (config, name) = match &file {
                 Some(path) => (load_config(path)?, stem(path)),

@@ -1,6 +1,7 @@
 //! User errors print as errors: `error: ...` and its causes, exit code 1,
 //! no stack backtrace even with `RUST_BACKTRACE=1`; negative numbers parse
-//! as option values; `--jobs 0` is refused.
+//! as option values; `--jobs 0` is refused; `--strain` without `--resume`
+//! is refused before any work.
 
 use std::process::Command;
 
@@ -54,5 +55,23 @@ fn negative_option_values_reach_validation_and_zero_jobs_are_refused() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(err.contains("--jobs 0"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn strain_without_resume_is_refused_before_any_work() {
+    let dir = scratch("strain");
+    let out = Command::new(BIN)
+        .args(["run", "--strain", "5", "--out"])
+        .arg(dir.join("run"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("--strain 5") && err.contains("--resume"),
+        "{err}"
+    );
+    assert!(!dir.join("run").exists(), "a run folder was made");
     let _ = std::fs::remove_dir_all(&dir);
 }
